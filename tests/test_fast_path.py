@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 import torch
 
@@ -192,7 +194,7 @@ def test_seed_batch_trainer_writes_one_run_folder_per_seed(tmp_path, algo: str) 
         assert [int(r["episode"]) for r in rows] == [1, 2, 3, 4]
         first = "imitation" if algo == "il-td3" else "warmup"
         assert [r["phase"] for r in rows] == [first, first, "rl", "rl"]
-        assert rows[-1]["critic_loss"] != "nan"
+        assert math.isfinite(float(rows[-1]["critic_loss"]))  # a plain float, not "np.float64(...)"
     with pytest.raises(ValueError, match="n_seeds > 1 runs cannot be resumed"):
         Trainer(cfg, tmp_path, resume=True)
 

@@ -13,6 +13,7 @@ import pytest
 
 from uuvrl.cli import main
 from uuvrl.experiments.campaign import QUICK_OVERRIDES, CampaignSettings, campaign_specs
+from uuvrl.experiments.sweep import seed_batches
 
 
 def test_campaign_runs_every_algorithm_task_and_seed_plus_the_pid() -> None:
@@ -26,6 +27,11 @@ def test_campaign_runs_every_algorithm_task_and_seed_plus_the_pid() -> None:
     assert all(s.scenarios == (f"{s.task}-normal", f"{s.task}-current", f"{s.task}-fault") for s in specs)
     pid = [s for s in specs if s.kind == "evaluate"]
     assert [(s.controller, s.task) for s in pid] == [("pid", "task1"), ("pid", "task2")]
+    # each (task, algorithm)'s seeds train as one batch, unless asked not to
+    assert [len(u) for u in seed_batches(specs)] == [3] * 6 + [1, 1]
+    singles = campaign_specs(CampaignSettings(seeds=3, batch_seeds=False))
+    assert all(len(u) == 1 for u in seed_batches(singles))
+    assert [s.fingerprint() for s in singles] == [s.fingerprint() for s in specs]  # same runs
     quick = campaign_specs(CampaignSettings(seeds=1, tasks=("task2",), quick=True, episodes=5))
     qc = quick[0].config()
     assert qc.env.task == "task2" and qc.train.episodes == 5

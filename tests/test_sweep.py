@@ -4,6 +4,7 @@ failed or dying run does not stop the others), skip-completed and resume from a 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import os
 import time
@@ -26,7 +27,9 @@ from uuvrl.experiments.sweep import (
     run_local,
     run_one,
     run_safely,
+    run_seed_batch,
     search_table,
+    seed_batches,
     write_summary,
 )
 
@@ -309,3 +312,48 @@ def test_sigterm_ends_the_workers_instead_of_waiting_for_their_runs(tmp_path: Pa
         time.sleep(0.1)
     assert not any(alive(p) for p in pids)
     assert len(list(tmp_path.glob("*.pid"))) == 2  # the third run never started
+
+
+# ---- seed batches ------------------------------------------------------------------------------
+def _batched(specs: list[RunSpec], key: str = "b") -> list[RunSpec]:
+    return [dataclasses.replace(s, batch=key) for s in specs]
+
+
+def test_seed_batches_group_consecutive_seeds_of_one_key() -> None:
+    grid = {"base": TD3, "set": {**TINY, "train.episodes": 2}, "seeds": [0, 1, 3, 4]}
+    specs = _batched(expand_grid(grid))
+    pid = RunSpec(run_id="pid", kind="evaluate", controller="pid", batch="b")
+    units = seed_batches([*specs, pid, *expand_grid({**grid, "seeds": [2]})])
+    seeds = [[u.config().train.seed if u.kind == "train" else u.run_id for u in unit] for unit in units]
+    assert seeds == [[0, 1], [3, 4], ["pid"], [2]]  # a gap splits; unbatched and evaluate runs alone
+
+
+def test_a_seed_batch_equals_its_single_runs_and_is_skipped_when_done(tmp_path: Path) -> None:
+    grid = {"base": TD3, "set": {**TINY, "train.episodes": 4}, "seeds": [0, 1], "scenarios": ["task1-normal"]}
+    specs = expand_grid(grid)
+    batched = run_seed_batch(_batched(specs), tmp_path / "batch")
+    singles = [run_one(s, tmp_path / "single") for s in specs]
+    assert not (tmp_path / "batch" / "batches").exists()
+    for b, s in zip(batched, singles):
+        assert b["status"] == "ok" and b["seed_batch"]["runs"] == [sp.run_id for sp in specs]
+        run = tmp_path / "batch" / "runs" / b["run_id"]
+        for name in ("progress.csv", "actor.onnx", "config.yaml", "eval/task1-normal/metrics.json"):
+            assert (run / name).exists(), name
+        # the same learner: equal up to the rounding of batched matrix products
+        assert b["scenarios"]["task1-normal"]["return"] == pytest.approx(
+            s["scenarios"]["task1-normal"]["return"], rel=1e-6)
+        assert b["train"]["final_reward"] == pytest.approx(s["train"]["final_reward"], rel=1e-6)
+    # finished seeds are complete runs: a sweep skips them, and reruns only a removed one
+    (tmp_path / "batch" / "runs" / specs[1].run_id / "result.json").unlink()
+    again = run_local(_batched(specs), tmp_path / "batch", workers=1)
+    assert [r["skipped"] for r in again] == [True, False]
+    assert again[1]["scenarios"]["task1-normal"]["return"] == pytest.approx(
+        batched[1]["scenarios"]["task1-normal"]["return"], rel=1e-6)
+
+
+def test_a_seed_batch_of_different_configs_names_the_run(tmp_path: Path) -> None:
+    a = expand_grid({"base": TD3, "set": {**TINY, "train.episodes": 2}, "seeds": [0]})[0]
+    b = expand_grid({"base": TD3, "set": {**TINY, "train.episodes": 2, "algo.tau": 0.5}, "seeds": [1]})[0]
+    b = dataclasses.replace(b, run_id="other")
+    with pytest.raises(ValueError, match="run other must equal"):
+        run_seed_batch(_batched([a, b]), tmp_path)

@@ -19,6 +19,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="override train.episodes (default: the presets' 400 / 200; quick 12)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="any training config override for every run (see uuvrl train)")
+    p.add_argument("--no-batch-seeds", dest="batch_seeds", action="store_false",
+                   help="one process per seed, checkpointed (default: each algorithm's seeds train "
+                        "as one batch, about 2x faster, restarted whole if interrupted)")
     p.add_argument("--workers", type=int, default=None, help="parallel runs (default: the cores)")
     p.add_argument("--backend", choices=["local", "ray"], default="local", help="local (default) or ray")
     p.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")
@@ -32,13 +35,14 @@ def run(args: argparse.Namespace) -> int:
 
     seeds = args.seeds if args.seeds is not None else (2 if args.quick else 5)
     settings = CampaignSettings(seeds=seeds, tasks=tasks_arg(args.tasks), quick=args.quick,
-                                episodes=args.episodes,
+                                episodes=args.episodes, batch_seeds=args.batch_seeds,
                                 overrides=tuple(parse_override(o) for o in args.overrides))
     out = args.out or Path("out/reproduce-quick" if args.quick else "out/reproduce")
     cmd = (f"uuvrl reproduce{' --quick' if args.quick else ''} --seeds {seeds} --tasks "
            f"{' '.join(settings.tasks)}"
            + (f" --episodes {args.episodes}" if args.episodes else "")
-           + "".join(f" --set {o}" for o in args.overrides) + f" --out {out}")
+           + "".join(f" --set {o}" for o in args.overrides)
+           + ("" if args.batch_seeds else " --no-batch-seeds") + f" --out {out}")
     summary = run_campaign(settings, out, args.workers, args.backend, args.address, command=cmd)
     print(f"{summary['ok']} runs ok, {summary['failed']} failed ({summary['skipped']} already done); "
           f"report: {out}/REPORT.md")

@@ -3,11 +3,13 @@
 :func:`campaign_specs` builds the runs: for each task, the ``configs/paper/TASK-ALGO.yaml``
 preset of each algorithm over ``seeds`` seeds (``train.seed`` 0..N-1), each evaluated on the
 task's three paper scenarios (normal, current, fault), and one PID run per task on the same
-scenarios. :func:`run_campaign` runs them with :func:`uuvrl.experiments.sweep.run_sweep` (so
-finished runs are skipped and interrupted ones resume from their checkpoints) and renders the
-report (:mod:`uuvrl.experiments.report`). ``quick`` shrinks everything (40-step episodes, 12
-episodes, 32-unit networks) so that the whole pipeline runs in a minute or two: its numbers
-test the machinery, not the paper.
+scenarios. With ``batch_seeds`` (the default) each (task, algorithm)'s seeds train together as
+one seed batch in one process. :func:`run_campaign` runs them with
+:func:`uuvrl.experiments.sweep.run_sweep` (so finished runs are skipped and interrupted ones
+resume: single runs from their checkpoints, seed batches from the start) and renders the report
+(:mod:`uuvrl.experiments.report`). ``quick`` shrinks everything (40-step episodes, 12 episodes,
+32-unit networks) so that the whole pipeline runs in a minute or two: its numbers test the
+machinery, not the paper.
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ from typing import Any
 from uuvrl.experiments.sweep import RunSpec, baseline_spec, run_id_for, run_sweep, write_json
 
 ALGORITHMS = ("il-td3", "td3", "ddpg")
+LONGEST_FIRST = ("td3", "ddpg", "il-td3")
+"""Training order: IL-TD3's imitation phase is cheap, so two workers end together this way."""
 ALGO_LABELS = {"il-td3": "IL-TD3", "td3": "TD3", "ddpg": "DDPG"}
 TASK_SCENARIOS: dict[str, tuple[str, ...]] = {
     "task1": ("task1-normal", "task1-current", "task1-fault"),
@@ -63,6 +67,11 @@ class CampaignSettings:
     """Evaluation episodes per scenario (the paper's scenarios are deterministic: 1)."""
     overrides: tuple[tuple[str, Any], ...] = ()
     """Further dotted config overrides for every training run."""
+    batch_seeds: bool = True
+    """Train each (task, algorithm)'s seeds together as one seed batch (``train.n_seeds``) in one
+    process (local backend): about twice the seed-steps per second of one run per seed, but a
+    batch keeps no checkpoints (an interrupted batch starts again). Each seed keeps its own run
+    folder and result either way."""
 
     def __post_init__(self) -> None:
         if self.seeds < 1:
@@ -102,7 +111,7 @@ def campaign_specs(settings: CampaignSettings) -> list[RunSpec]:
         fixed["train.episodes"] = settings.episodes
     specs: list[RunSpec] = []
     for task in settings.tasks:
-        for algo in settings.algorithms:
+        for algo in sorted(settings.algorithms, key=LONGEST_FIRST.index):
             base = root / f"{task}-{algo}.yaml"
             for seed in range(settings.seeds):
                 params = (("task", task), ("algorithm", algo), ("seed", seed))
@@ -110,7 +119,8 @@ def campaign_specs(settings: CampaignSettings) -> list[RunSpec]:
                     run_id=run_id_for(params[1:], prefix=task), kind="train", base=str(base),
                     overrides=(*fixed.items(), ("train.seed", seed)),
                     scenarios=TASK_SCENARIOS[task], eval_episodes=settings.eval_episodes,
-                    task=task, params=params, label=ALGO_LABELS[algo])
+                    task=task, params=params, label=ALGO_LABELS[algo],
+                    batch=f"{task}-{algo}" if settings.batch_seeds else "")
                 spec.config()  # validate now: a bad --set fails before anything runs
                 specs.append(spec)
     for task in settings.tasks:

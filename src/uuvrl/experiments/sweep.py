@@ -38,6 +38,7 @@ import math
 import os
 import platform
 import re
+import shutil
 import socket
 import sys
 import time
@@ -95,6 +96,10 @@ class RunSpec:
     """The varied values that define this run (grid axes, seed), for tables and plots."""
     label: str = ""
     """Controller label in tables and figures (default: the algorithm in capitals)."""
+    batch: str = ""
+    """Train runs with the same non-empty key that differ only in ``train.seed`` are trained
+    together as one seed batch (``train.n_seeds``, docs/speed.md) by the local backend; each
+    seed still gets its own run folder and result. Not part of the fingerprint."""
 
     def config(self) -> Any:
         """The resolved training :class:`~uuvrl.learning.config.Config` (``kind="train"`` only)."""
@@ -485,44 +490,33 @@ def _train_summary(progress: Mapping[str, Any]) -> dict[str, Any]:
             "best_reward": float(np.max(r)), "wall_s": float(progress["wall_s"][-1])}
 
 
-def run_one(spec: RunSpec | Mapping[str, Any], out_dir: str | Path) -> dict[str, Any]:
-    """Train (resuming a checkpoint) and evaluate one spec into ``OUT/runs/RUN_ID``; returns the
-    result also written to ``result.json``. A finished run with the same fingerprint is skipped."""
-    if not isinstance(spec, RunSpec):
-        spec = RunSpec.from_dict(spec)
-    done = completed_result(spec, out_dir)
-    if done is not None:
-        done["skipped"] = True
-        return done
-    from uuvrl.experiments.evaluation import evaluate, load_controller
-    from uuvrl.experiments.scenarios import load_scenario
-
+def _start_run(spec: RunSpec, out_dir: str | Path) -> tuple[Path, dict[str, Any]]:
+    """Make the run folder fresh for ``spec`` (a stale result of another spec is removed); returns
+    it and the result skeleton."""
     run_dir = run_dir_of(spec, out_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     fp = spec.fingerprint()
-    spec_path = run_dir / "spec.json"  # a checkpoint of another config is refused by Trainer
-    write_json(spec_path, {"spec": spec.to_dict(), "fingerprint": fp})
-    started = time.time()
+    write_json(run_dir / "spec.json", {"spec": spec.to_dict(), "fingerprint": fp})  # a checkpoint
+    started = time.time()  # of another config is refused by Trainer
     attempt = {"pid": os.getpid(), "host": socket.gethostname(), "started": started}
     write_json(run_dir / "worker.json", attempt)
     (run_dir / "error.json").unlink(missing_ok=True)
-    (run_dir / RESULT_FILE).unlink(missing_ok=True)  # a result of another spec is stale now
-    t0 = time.perf_counter()
-    result: dict[str, Any] = {"run_id": spec.run_id, "kind": spec.kind, "task": spec.task,
-                              "params": dict(spec.params), "spec": spec.to_dict()}
+    (run_dir / RESULT_FILE).unlink(missing_ok=True)
+    return run_dir, {"run_id": spec.run_id, "kind": spec.kind, "task": spec.task,
+                     "params": dict(spec.params), "spec": spec.to_dict(), "fingerprint": fp,
+                     "started": started, "worker": attempt}
+
+
+def _evaluate_run(spec: RunSpec, run_dir: Path, result: dict[str, Any], t0: float) -> dict[str, Any]:
+    """Evaluate the run's controller on ``spec.scenarios``, write ``result.json`` and return it."""
+    from uuvrl.experiments.evaluation import evaluate, load_controller
+    from uuvrl.experiments.scenarios import load_scenario
+
     if spec.kind == "train":
         from uuvrl.experiments.plotting import read_progress
         from uuvrl.learning.config import config_to_dict
-        from uuvrl.learning.trainer import CHECKPOINT_FILE, Trainer
 
         cfg = spec.config()
-        resume = (run_dir / CHECKPOINT_FILE).exists()
-        if not resume:  # a crash before the first checkpoint: start the run again
-            (run_dir / "progress.csv").unlink(missing_ok=True)
-        trainer = Trainer(cfg, run_dir, resume=resume)
-        result["resumed_from_episode"] = trainer.episode if resume else None
-        trainer.run()
-        del trainer
         result["config"] = config_to_dict(cfg)
         result["train"] = _train_summary(read_progress(run_dir / "progress.csv"))
         loaded = load_controller(run_dir)
@@ -542,11 +536,119 @@ def run_one(spec: RunSpec | Mapping[str, Any], out_dir: str | Path) -> dict[str,
         _write_timeseries(sdir / "timeseries.csv", records[0].columns())
         evals[sc.name] = {**metrics["mean"], "terminated_episodes":
                           sum(bool(e["terminated"]) for e in metrics["episodes"])}
-    result.update(status="ok", error=None, scenarios=evals, fingerprint=fp,
-                  wall_s=time.perf_counter() - t0, started=started, finished=time.time(),
-                  worker=attempt, skipped=False)
+    result.update(status="ok", error=None, scenarios=evals, wall_s=time.perf_counter() - t0,
+                  finished=time.time(), skipped=False)
     write_json(run_dir / RESULT_FILE, result)
     return result
+
+
+def run_one(spec: RunSpec | Mapping[str, Any], out_dir: str | Path) -> dict[str, Any]:
+    """Train (resuming a checkpoint) and evaluate one spec into ``OUT/runs/RUN_ID``; returns the
+    result also written to ``result.json``. A finished run with the same fingerprint is skipped."""
+    if not isinstance(spec, RunSpec):
+        spec = RunSpec.from_dict(spec)
+    done = completed_result(spec, out_dir)
+    if done is not None:
+        done["skipped"] = True
+        return done
+    t0 = time.perf_counter()
+    run_dir, result = _start_run(spec, out_dir)
+    if spec.kind == "train":
+        from uuvrl.learning.trainer import CHECKPOINT_FILE, Trainer
+
+        resume = (run_dir / CHECKPOINT_FILE).exists()
+        if not resume:  # a crash before the first checkpoint: start the run again
+            (run_dir / "progress.csv").unlink(missing_ok=True)
+        trainer = Trainer(spec.config(), run_dir, resume=resume)
+        result["resumed_from_episode"] = trainer.episode if resume else None
+        trainer.run()
+        del trainer
+    return _evaluate_run(spec, run_dir, result, t0)
+
+
+def seed_batches(specs: Sequence[RunSpec]) -> list[list[RunSpec]]:
+    """``specs`` as units of work: runs sharing a ``batch`` key, in runs of consecutive
+    ``train.seed`` (what one seed batch can train), together; every other run alone. Order kept
+    by each unit's first run."""
+    units: list[list[RunSpec]] = []
+    open_: dict[str, list[RunSpec]] = {}
+    for spec in specs:
+        if spec.kind != "train" or not spec.batch:
+            units.append([spec])
+            continue
+        unit = open_.get(spec.batch)
+        if unit is not None and spec.config().train.seed == unit[-1].config().train.seed + 1:
+            unit.append(spec)
+            continue
+        unit = [spec]
+        open_[spec.batch] = unit
+        units.append(unit)
+    return units
+
+
+def run_seed_batch(specs: Sequence[RunSpec | Mapping[str, Any]], out_dir: str | Path
+                   ) -> list[dict[str, Any]]:
+    """Train runs that differ only in consecutive ``train.seed`` as one seed batch (one process,
+    :class:`~uuvrl.learning.seeds.SeedBatchTrainer`), then file each seed's folder under its own
+    run id and evaluate it there. A seed batch keeps no checkpoints: interrupted, it starts again
+    (whole); its finished seeds are each a complete run that later sweeps skip."""
+    from uuvrl.learning.trainer import Trainer
+
+    specs = [s if isinstance(s, RunSpec) else RunSpec.from_dict(s) for s in specs]
+    if len(specs) == 1:
+        return [run_one(specs[0], out_dir)]
+    cfgs = [s.config() for s in specs]
+    first = cfgs[0]
+    for k, (spec, cfg) in enumerate(zip(specs, cfgs)):
+        want = dataclasses.replace(first, train=dataclasses.replace(first.train, seed=first.train.seed + k))
+        if cfg != want:
+            raise ValueError(f"seed batch {spec.batch!r}: run {spec.run_id} must equal "
+                             f"{specs[0].run_id} but for train.seed = {first.train.seed + k}")
+    t0 = time.perf_counter()
+    batch_dir = Path(out_dir) / "batches" / specs[0].run_id
+    if batch_dir.exists():  # the leftovers of an interrupted batch
+        shutil.rmtree(batch_dir)
+    cfg = dataclasses.replace(first, train=dataclasses.replace(first.train, n_seeds=len(specs)))
+    Trainer(cfg, batch_dir).run()
+    batch_info = {"runs": [s.run_id for s in specs], "train_wall_s": time.perf_counter() - t0}
+    results = []
+    for k, spec in enumerate(specs):
+        shutil.rmtree(run_dir_of(spec, out_dir), ignore_errors=True)  # any single-run leftovers
+        run_dir, result = _start_run(spec, out_dir)
+        for item in (batch_dir / f"seed-{first.train.seed + k}").iterdir():
+            dest = run_dir / item.name
+            if dest.is_dir():
+                shutil.rmtree(dest)
+            item.replace(dest)
+        result["seed_batch"] = batch_info
+        results.append(_evaluate_run(spec, run_dir, result, t0))
+    shutil.rmtree(batch_dir, ignore_errors=True)
+    with contextlib.suppress(OSError):
+        batch_dir.parent.rmdir()  # only if no other batch is running
+    return results
+
+
+def run_batch_safely(specs: Sequence[RunSpec | Mapping[str, Any]], out_dir: str | Path
+                     ) -> list[dict[str, Any]]:
+    """:func:`run_seed_batch`, with any exception turned into a ``failed`` result for each run
+    that did not finish."""
+    specs = [s if isinstance(s, RunSpec) else RunSpec.from_dict(s) for s in specs]
+    t0 = time.perf_counter()
+    try:
+        return run_seed_batch(specs, out_dir)
+    except Exception as err:
+        tb = traceback.format_exc()
+        out = []
+        for spec in specs:
+            done = completed_result(spec, out_dir)
+            if done is not None:
+                out.append(done)
+                continue
+            res = failed_result(spec, f"{type(err).__name__}: {err}", tb, time.perf_counter() - t0)
+            with contextlib.suppress(OSError):
+                write_json(run_dir_of(spec, out_dir) / "error.json", res)
+            out.append(res)
+        return out
 
 
 def _write_timeseries(path: Path, columns: Mapping[str, Any]) -> None:
@@ -752,25 +854,32 @@ def run_local(specs: Sequence[RunSpec], out_dir: str | Path, workers: int | None
     prog = progress or Progress(len(specs), Path(out), n)
     results, todo = split_completed(specs, out, prog)
 
-    def finish(spec: RunSpec, fut: Any, pending: int) -> bool:
+    def submit(pool: Any, unit: list[RunSpec]) -> Any:
+        if len(unit) == 1:
+            return pool.submit(runner, unit[0], out)
+        return pool.submit(run_batch_safely, [s.to_dict() for s in unit], out)
+
+    def finish(unit: list[RunSpec], fut: Any, pending: int) -> bool:
         """Record a finished future; False if its worker died."""
         try:
             res = fut.result()
         except BrokenProcessPool:
             return False
         except Exception as err:  # the runner itself raised (run_safely does not)
-            res = failed_result(spec, f"{type(err).__name__}: {err}")
-        results[spec.run_id] = res
-        prog.update(res, running=min(n, pending))
+            res = [failed_result(spec, f"{type(err).__name__}: {err}") for spec in unit]
+        for r in res if isinstance(res, list) else [res]:
+            results[r["run_id"]] = r
+            prog.update(r, running=min(n, pending))
         return True
 
     pools: list[Any] = []
-    broken: list[RunSpec] = []
+    broken: list[list[RunSpec]] = []
     with single_thread_env(), _stop_workers_on_exit(pools):
-        if todo:
-            pool = _pool(min(n, len(todo)))
+        units = seed_batches(todo)
+        if units:
+            pool = _pool(min(n, len(units)))
             pools.append(pool)
-            futures = {pool.submit(runner, spec, out): spec for spec in todo}
+            futures = {submit(pool, unit): unit for unit in units}
             pending = set(futures)
             prog.update(running=min(n, len(pending)))
             while pending:
@@ -778,31 +887,32 @@ def run_local(specs: Sequence[RunSpec], out_dir: str | Path, workers: int | None
                 broken += [futures[f] for f in finished if not finish(futures[f], f, len(pending))]
             pool.shutdown(wait=True)
         if broken:
-            print(f"a worker process died; running {len(broken)} unfinished run(s) again, each in "
+            print(f"a worker process died; running {len(broken)} unfinished unit(s) again, each in "
                   "its own process, from their checkpoints", file=prog.stream or sys.stderr)
-        deaths = dict.fromkeys((s.run_id for s in broken), 0)
+        deaths = {u[0].run_id: 0 for u in broken}
         queue = list(broken)
-        active: dict[Any, tuple[RunSpec, Any]] = {}
+        active: dict[Any, tuple[list[RunSpec], Any]] = {}
         while queue or active:
             while queue and len(active) < n:
-                spec = queue.pop(0)
+                unit = queue.pop(0)
                 pool = _pool(1)
                 pools.append(pool)
-                active[pool.submit(runner, spec, out)] = (spec, pool)
+                active[submit(pool, unit)] = (unit, pool)
             finished, _ = wait(set(active), return_when=FIRST_COMPLETED)
             for fut in finished:
-                spec, pool = active.pop(fut)
+                unit, pool = active.pop(fut)
                 pool.shutdown(wait=True)
-                if finish(spec, fut, len(active) + len(queue)):
+                if finish(unit, fut, len(active) + len(queue)):
                     continue
-                deaths[spec.run_id] += 1
-                if deaths[spec.run_id] <= retries:
-                    queue.append(spec)
+                deaths[unit[0].run_id] += 1
+                if deaths[unit[0].run_id] <= retries:
+                    queue.append(unit)
                     continue
-                res = failed_result(spec, "worker process died (killed or out of memory) each time; "
-                                          f"gave up after {retries} retr{'y' if retries == 1 else 'ies'}")
-                results[spec.run_id] = res
-                prog.update(res, running=len(active))
+                for spec in unit:
+                    res = failed_result(spec, "worker process died (killed or out of memory) each time; "
+                                              f"gave up after {retries} retr{'y' if retries == 1 else 'ies'}")
+                    results[spec.run_id] = res
+                    prog.update(res, running=len(active))
     return [results[s.run_id] for s in specs]
 
 

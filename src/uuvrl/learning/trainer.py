@@ -100,8 +100,9 @@ def start_csv(path: Path) -> None:
 
 
 def append_csv(path: Path, rec: EpisodeRecord) -> None:
-    """Append one episode row (floats by ``repr``, so they read back exactly)."""
-    row = [repr(v) if isinstance(v, float) else v for v in dataclasses.astuple(rec)]
+    """Append one episode row (floats by ``repr``, so they read back exactly; NumPy scalars as
+    plain floats, not ``np.float64(...)``)."""
+    row = [repr(float(v)) if isinstance(v, (float, np.floating)) else v for v in dataclasses.astuple(rec)]
     with path.open("a", newline="") as fh:
         csv.writer(fh).writerow(row)
 
