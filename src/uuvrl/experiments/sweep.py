@@ -586,7 +586,7 @@ def seed_batches(specs: Sequence[RunSpec]) -> list[list[RunSpec]]:
     return units
 
 
-def run_seed_batch(specs: Sequence[RunSpec | Mapping[str, Any]], out_dir: str | Path
+def run_seed_batch(units: Sequence[RunSpec | Mapping[str, Any]], out_dir: str | Path
                    ) -> list[dict[str, Any]]:
     """Train runs that differ only in consecutive ``train.seed`` as one seed batch (one process,
     :class:`~uuvrl.learning.seeds.SeedBatchTrainer`), then file each seed's folder under its own
@@ -594,7 +594,7 @@ def run_seed_batch(specs: Sequence[RunSpec | Mapping[str, Any]], out_dir: str | 
     (whole); its finished seeds are each a complete run that later sweeps skip."""
     from uuvrl.learning.trainer import Trainer
 
-    specs = [s if isinstance(s, RunSpec) else RunSpec.from_dict(s) for s in specs]
+    specs = [s if isinstance(s, RunSpec) else RunSpec.from_dict(s) for s in units]
     if len(specs) == 1:
         return [run_one(specs[0], out_dir)]
     cfgs = [s.config() for s in specs]
@@ -628,11 +628,11 @@ def run_seed_batch(specs: Sequence[RunSpec | Mapping[str, Any]], out_dir: str | 
     return results
 
 
-def run_batch_safely(specs: Sequence[RunSpec | Mapping[str, Any]], out_dir: str | Path
+def run_batch_safely(units: Sequence[RunSpec | Mapping[str, Any]], out_dir: str | Path
                      ) -> list[dict[str, Any]]:
     """:func:`run_seed_batch`, with any exception turned into a ``failed`` result for each run
     that did not finish."""
-    specs = [s if isinstance(s, RunSpec) else RunSpec.from_dict(s) for s in specs]
+    specs = [s if isinstance(s, RunSpec) else RunSpec.from_dict(s) for s in units]
     t0 = time.perf_counter()
     try:
         return run_seed_batch(specs, out_dir)
