@@ -82,17 +82,20 @@ def test_quick_campaign_end_to_end_resumes_and_re_renders(tmp_path: Path, capsys
     assert len(il_err["values"]) == 2  # per-seed raw values behind every interval
     capsys.readouterr()
 
-    # a crash: one run lost its result and its exported policy; the rest is complete
+    # seeds were trained as batches; each seed is still a run of its own
     run = out / "runs" / "task1_algorithm-td3_seed-1"
     before = json.loads((run / "result.json").read_text())
+    assert before["seed_batch"]["runs"] == ["task1_algorithm-td3_seed-0", "task1_algorithm-td3_seed-1"]
+    # a crash: one run lost its result and its exported policy; the rest is complete
     for f in ("result.json", "actor.onnx", "actor.safetensors", "policy.json"):
         (run / f).unlink()
     assert main(["reproduce", "--quick", "--seeds", "2", "--workers", "2", "--out", str(out)]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert (summary["ok"], summary["skipped"], summary["failed"]) == (14, 13, 0)
     after = json.loads((run / "result.json").read_text())
-    assert after["resumed_from_episode"] == 12  # from its checkpoint: no training again
-    assert after["scenarios"] == before["scenarios"]
+    assert after["resumed_from_episode"] is None and "seed_batch" not in after  # alone, from scratch
+    for sc, metrics in before["scenarios"].items():  # the same learner, up to batched rounding
+        assert after["scenarios"][sc]["return"] == pytest.approx(metrics["return"], rel=1e-5)
 
     # uuvrl report re-renders from the files alone (a copy without the policies' checkpoints)
     copy = tmp_path / "copy"
@@ -103,3 +106,14 @@ def test_quick_campaign_end_to_end_resumes_and_re_renders(tmp_path: Path, capsys
     assert (copy / "training_task1.png").exists() and (copy / "REPORT.md").exists()
     assert main(["report", str(tmp_path)]) == 2
     assert "not a sweep or reproduce folder" in capsys.readouterr().err
+
+    # --export: what results/paper commits (no checkpoints, gzipped series), and it re-renders alike
+    exp = tmp_path / "export"
+    assert main(["report", str(out), "--export", str(exp)]) == 0
+    assert _claims(exp) == _claims(out)
+    assert json.loads((exp / "tables.json").read_text()) == json.loads((out / "tables.json").read_text())
+    assert not list(exp.rglob("checkpoint*")) and not list(exp.rglob("timeseries.csv"))
+    assert len(list(exp.rglob("timeseries.csv.gz"))) == 14 * 3
+    assert sorted(p.parent.name for p in exp.rglob("actor.onnx")) == [
+        f"task{t}_algorithm-il-td3_seed-{k}" for t in (1, 2) for k in (0, 1)]
+    assert main(["report", str(out), "--export", str(out)]) == 2

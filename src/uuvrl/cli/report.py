@@ -1,4 +1,4 @@
-"""``uuvrl report DIR``: re-render figures, tables and REPORT.md of a sweep or reproduce folder."""
+"""``uuvrl report DIR [--export DEST]``: re-render the report of a sweep or reproduce folder."""
 
 from __future__ import annotations
 
@@ -10,11 +10,14 @@ HELP = "re-render REPORT.md, tables and figures of a sweep or reproduce folder (
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("folder", type=Path, help="output folder of uuvrl sweep or uuvrl reproduce")
+    p.add_argument("--export", type=Path, default=None, metavar="DEST",
+                   help="reproduce folders: copy the report, figures, per-seed results, gzipped time "
+                        "series and IL-TD3 policies (no checkpoints) to DEST and render it there")
 
 
 def run(args: argparse.Namespace) -> int:
-    from uuvrl.experiments.report import render_report
+    from uuvrl.experiments.report import export_campaign, render_report
 
-    path = render_report(args.folder)
+    path = export_campaign(args.folder, args.export) if args.export else render_report(args.folder)
     print(f"wrote {path}")
     return 0

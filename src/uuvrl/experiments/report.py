@@ -17,8 +17,10 @@ from __future__ import annotations
 import csv
 import dataclasses
 import datetime as _dt
+import gzip
 import json
 import math
+import shutil
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -59,9 +61,11 @@ UNITS = {"z": "m", "phi": "rad", "theta": "rad"}
 
 # ---- records back from CSV ------------------------------------------------------------------
 def record_from_timeseries(path: str | Path, label: str = "") -> EpisodeRecord:
-    """An :class:`EpisodeRecord` rebuilt from a ``timeseries.csv`` (observations are not stored:
-    a zero column stands in)."""
-    with Path(path).open(newline="") as fh:
+    """An :class:`EpisodeRecord` rebuilt from a ``timeseries.csv`` or ``timeseries.csv.gz``
+    (observations are not stored: a zero column stands in)."""
+    path = Path(path)
+    opener = gzip.open if path.suffix == ".gz" else open
+    with opener(path, "rt", newline="") as fh:
         rows = list(csv.reader(fh))
     head, body = rows[0], np.array([[float(v) if v else np.nan for v in r] for r in rows[1:]])
     col = {name: body[:, i] for i, name in enumerate(head)}
@@ -179,7 +183,10 @@ class CampaignData:
         return read_progress_csv(self.out / RUNS_DIR / res["run_id"] / "progress.csv")
 
     def timeseries(self, res: Mapping[str, Any], scenario: str) -> Path:
-        return self.out / RUNS_DIR / res["run_id"] / "eval" / scenario / "timeseries.csv"
+        """The run's ``timeseries.csv`` on ``scenario`` (or ``.csv.gz``, as in an export)."""
+        path = self.out / RUNS_DIR / res["run_id"] / "eval" / scenario / "timeseries.csv"
+        gz = path.with_name(path.name + ".gz")
+        return gz if not path.exists() and gz.exists() else path
 
     def metric(self, task: str, algo: str, scenario: str, get: Callable[[Mapping[str, Any]], float]
                ) -> list[float]:
@@ -580,6 +587,8 @@ def render_campaign_report(out_dir: str | Path) -> Path:
               f"- rendered {_dt.datetime.now(_dt.timezone.utc):%Y-%m-%d %H:%M} UTC; campaign wall time "
               f"{summary.get('wall_s', math.nan):.0f} s (last invocation, {summary.get('backend', '?')} "
               f"backend)",
+              *(["- changed from the presets for every run: "
+                 + ", ".join(f"`{k}={v}`" for k, v in settings.overrides)] if settings.overrides else []),
               f"- seeds per algorithm: {settings.seeds}; tasks: {', '.join(settings.tasks)}; episodes: "
               + ", ".join(f"{t} {n}" for t, n in episodes.items()),
               f"- runs: {sum(len(rs) for by in data.train.values() for rs in by.values())} training + "
@@ -648,6 +657,46 @@ def render_campaign_report(out_dir: str | Path) -> Path:
     return path
 
 
+EXPORT_TOP = ("REPORT.md", "campaign.json", "claims.json", "tables.json", "summary.json", "specs.json",
+              "results.csv")
+EXPORT_RUN = ("result.json", "config.yaml", "progress.csv")
+EXPORT_POLICY = ("actor.onnx", "actor.safetensors", "policy.json")
+
+
+def export_campaign(out_dir: str | Path, dest: str | Path, policies: Sequence[str] = ("il-td3",)) -> Path:
+    """Copy what a reproduce folder's report is made of into ``dest`` (for committing): the top-level
+    tables and figures, each run's ``result.json``, ``config.yaml``, ``progress.csv``, evaluation
+    ``metrics.json`` and gzipped ``timeseries.csv.gz``, and the policy files of the runs whose
+    algorithm is in ``policies``; no checkpoints, TensorBoard logs or worker files. The report is
+    then rendered again in ``dest``, so ``uuvrl report DEST`` works on the copy."""
+    src, dst = Path(out_dir), Path(dest)
+    if src.resolve() == dst.resolve():
+        raise ValueError(f"--export {dest}: choose a folder other than the campaign folder")
+    load_campaign(src)  # a clear error if src is not a campaign folder
+    dst.mkdir(parents=True, exist_ok=True)
+    for name in EXPORT_TOP:
+        if (src / name).exists():
+            shutil.copy2(src / name, dst / name)
+    for png in src.glob("*.png"):
+        shutil.copy2(png, dst / png.name)
+    for r in collect_results(src):
+        rsrc, rdst = src / RUNS_DIR / r["run_id"], dst / RUNS_DIR / r["run_id"]
+        rdst.mkdir(parents=True, exist_ok=True)
+        algo = (r.get("params") or {}).get("algorithm")
+        for name in (*EXPORT_RUN, *(EXPORT_POLICY if algo in policies else ())):
+            if (rsrc / name).exists():
+                shutil.copy2(rsrc / name, rdst / name)
+        for sdir in sorted(p for p in (rsrc / "eval").glob("*") if p.is_dir()):
+            (rdst / "eval" / sdir.name).mkdir(parents=True, exist_ok=True)
+            shutil.copy2(sdir / "metrics.json", rdst / "eval" / sdir.name / "metrics.json")
+            ts = sdir / "timeseries.csv"
+            if ts.exists():
+                with ts.open("rb") as fin, gzip.GzipFile(rdst / "eval" / sdir.name / "timeseries.csv.gz",
+                                                         "wb", compresslevel=9, mtime=0) as fout:
+                    shutil.copyfileobj(fin, fout)
+    return render_campaign_report(dst)
+
+
 def render_report(out_dir: str | Path) -> Path:
     """A reproduce folder's campaign report, or any sweep folder's report."""
     from uuvrl.experiments.campaign import CAMPAIGN_FILE
@@ -660,5 +709,5 @@ def render_report(out_dir: str | Path) -> Path:
     return render_sweep_report(out)
 
 
-__all__ = ["RESULT_FILE", "Claim", "record_from_timeseries", "render_campaign_report", "render_report",
-           "render_sweep_report"]
+__all__ = ["RESULT_FILE", "Claim", "export_campaign", "record_from_timeseries", "render_campaign_report",
+           "render_report", "render_sweep_report"]
