@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import io
 import json
 import os
 import time
@@ -357,3 +358,13 @@ def test_a_seed_batch_of_different_configs_names_the_run(tmp_path: Path) -> None
     b = dataclasses.replace(b, run_id="other")
     with pytest.raises(ValueError, match="run other must equal"):
         run_seed_batch(_batched([a, b]), tmp_path)
+
+
+def test_progress_counts_a_batched_seed_as_its_share_of_the_batch() -> None:
+    prog = Progress(8, None, 2, io.StringIO())
+    batch = {"runs": ["a", "b", "c", "d"]}
+    for rid in "abcd":
+        prog.update({"status": "ok", "run_id": rid, "wall_s": 400.0, "seed_batch": batch})
+    prog.update({"status": "ok", "run_id": "pid", "wall_s": 100.0})
+    # per-run times 100 (a quarter of the batch each) and 100: 3 runs left on 2 workers
+    assert prog.eta_s() == pytest.approx(100.0 * 3 / 2)

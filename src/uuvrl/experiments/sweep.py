@@ -704,7 +704,8 @@ class Progress:
     run_times: list[float] = field(default_factory=list)
 
     def eta_s(self) -> float | None:
-        """Seconds left: mean run time x runs left / parallel workers (None before a run ends)."""
+        """Seconds left: mean run time (a batched seed's share of its batch) x runs left / parallel
+        workers (None before a run ends)."""
         if not self.run_times:
             return None
         left = self.total - self.done - self.failed
@@ -729,7 +730,9 @@ class Progress:
                     self.skipped += 1
                     msg = f" {result['run_id']}: already done, skipped"
                 else:
-                    self.run_times.append(float(result.get("wall_s", 0.0)))
+                    # a seed batch's runs share one wall time: each seed costs its share
+                    share = len((result.get("seed_batch") or {}).get("runs") or [None])
+                    self.run_times.append(float(result.get("wall_s", 0.0)) / share)
                     msg = f" {result['run_id']}: ok ({result.get('wall_s', 0.0):.1f} s)"
             else:
                 self.failed += 1
