@@ -58,6 +58,9 @@ LEVERS: dict[str, list[str]] = {
 TWO_THREADS = {"fast path, 2 torch threads (information only)": [
     "algo.compile=true", "algo.matmul_dtype=auto", "train.torch_threads=2"]}
 """With ``--two-threads``: the fast path with two threads (helps only on an idle machine)."""
+CPP_WRAPPER = {"fast path + inductor C++ wrapper (switch, off by default)": [
+    "algo.compile=true", "algo.matmul_dtype=auto", "algo.compile_cpp_wrapper=true"]}
+"""The C++ wrapper switch, measured beside the default fast path."""
 
 
 def process_settings() -> None:
@@ -204,7 +207,7 @@ def main() -> None:
     levers = LEVERS if args.levers == "all" else {k: LEVERS[k] for k in (names[0], names[-1])}
     variants: dict[str, Any] = {}
     t_setup: dict[str, float] = {}
-    ours = {**levers, **(TWO_THREADS if args.two_threads else {})}
+    ours = {**levers, **CPP_WRAPPER, **(TWO_THREADS if args.two_threads else {})}
     with tempfile.TemporaryDirectory() as tmp:
         for i, (name, ov) in enumerate(ours.items()):
             t0 = time.perf_counter()

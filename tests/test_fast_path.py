@@ -215,8 +215,9 @@ def test_compile_auto_follows_the_planned_number_of_updates() -> None:
 
 
 @pytest.mark.slow
-def test_compiled_update_equals_reference_update() -> None:
-    ref, fst = pair(compile=True)
+@pytest.mark.parametrize("cpp_wrapper", [False, True])
+def test_compiled_update_equals_reference_update(cpp_wrapper: bool) -> None:
+    ref, fst = pair(compile=True, compile_cpp_wrapper=cpp_wrapper)
     rb_ref, rb_fst = filled_replay(), filled_replay()
     for n in (1, 4):
         ref.train(rb_ref, n)

@@ -99,6 +99,9 @@ class AlgoConfig:
         None, "torch.compile the fast update's gradients (~30 s per process); null = auto: "
         f"when a run plans >= {COMPILE_AUTO_UPDATES} updates"
     )
+    compile_cpp_wrapper: bool = _f(
+        False, "with compile: inductor's C++ wrapper instead of its Python one (docs/speed.md)"
+    )
     matmul_dtype: Literal["float32", "bfloat16", "auto"] = _f(
         "auto", "fast update's hidden products: auto = bf16 where the CPU has AMX/AVX512-BF16"
     )

@@ -211,10 +211,14 @@ def adam_state(optimizer: torch.optim.Optimizer, params: Sequence[torch.Tensor])
 
 # ---- compile cache ---------------------------------------------------------------------------
 @functools.cache
-def compiled(fn: Callable[..., Any], **static: Any) -> Callable[..., Any]:
+def compiled(fn: Callable[..., Any], cpp_wrapper: bool = False, **static: Any) -> Callable[..., Any]:
     """``torch.compile(functools.partial(fn, **static))``, once per process and settings
-    (inductor also caches the generated code on disk, so a second process compiles faster)."""
-    return torch.compile(functools.partial(fn, **static), dynamic=False, fullgraph=True)
+    (inductor also caches the generated code on disk, so a second process compiles faster).
+    ``cpp_wrapper``: inductor calls its kernels from generated C++ instead of Python (fewer
+    Python calls per update; a longer first compile)."""
+    options: dict[str, Any] | None = {"cpp_wrapper": True} if cpp_wrapper else None
+    return torch.compile(functools.partial(fn, **static), dynamic=False, fullgraph=True,
+                         options=options)
 
 
 def lerp_(targets: Sequence[torch.Tensor], online: Sequence[torch.Tensor], tau: float) -> None:
@@ -346,19 +350,21 @@ def td3_step(
     lowp: bool,
     fused_adam: bool,
     compile_grads: bool = False,
+    cpp_wrapper: bool = False,
 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """One TD3 update in place (the maths of ``TD3.update``, eq. 15-23) for S seeds at once:
     :func:`critic_grads`, Adam; with ``do_actor`` :func:`actor_grads` on the updated critic,
     Adam, soft target updates. ``actor`` and ``qf`` are flat parameter lists (see
     :func:`as_layers`), critics grouped seed-major (S * n_critics); the gradients are those of
     the sum of the seeds' losses, so each seed's parameters get exactly their own gradient.
-    ``compile_grads``: the two gradient functions run compiled (:func:`compiled`). Returns
+    ``compile_grads``: the two gradient functions run compiled (:func:`compiled`, with
+    ``cpp_wrapper``). Returns
     each seed's (critic loss, actor loss, mean Q_1), each (S,) (actor loss 0 without
     ``do_actor``)."""
     shared: dict[str, Any] = dict(actor_linear=actor_linear, n_critics=n_critics, lowp=lowp)
     critic_static: dict[str, Any] = dict(**shared, gamma=gamma, policy_noise=policy_noise,
                                          noise_clip=noise_clip)
-    cg: Callable[..., Any] = (compiled(critic_grads, **critic_static) if compile_grads
+    cg: Callable[..., Any] = (compiled(critic_grads, cpp_wrapper, **critic_static) if compile_grads
                               else functools.partial(critic_grads, **critic_static))
     with torch.no_grad():
         q_grads, qf_loss, mean_q = cg(actor_target, qf, qf_target, obs, actions, rewards,
@@ -366,7 +372,7 @@ def td3_step(
         adam_(qf, q_grads, *qf_adam, lr=critic_lr, fused=fused_adam)
         actor_loss = torch.zeros(obs.shape[0])
         if do_actor:
-            ag: Callable[..., Any] = (compiled(actor_grads, **shared) if compile_grads
+            ag: Callable[..., Any] = (compiled(actor_grads, cpp_wrapper, **shared) if compile_grads
                                       else functools.partial(actor_grads, **shared))
             a_grads, actor_loss = ag(actor, qf, obs)
             adam_(actor, a_grads, *actor_adam, lr=actor_lr, fused=fused_adam)

@@ -178,6 +178,7 @@ class SeedBatchAgent:
             policy_noise=cfg.policy_noise, noise_clip=cfg.noise_clip, tau=cfg.tau,
             actor_lr=cfg.actor_lr, critic_lr=cfg.critic_lr, lowp=self.lowp,
             fused_adam=cfg.fused_adam, compile_grads=bool(cfg.compile),
+            cpp_wrapper=cfg.compile_cpp_wrapper,
         )
         args = (self.actor, self.actor_target, self.qf, self.qf_target, self.actor_adam,
                 self.qf_adam, self.storage, idx, noise)

@@ -185,6 +185,7 @@ class TD3:
             policy_noise=cfg.policy_noise, noise_clip=cfg.noise_clip, tau=cfg.tau,
             actor_lr=cfg.actor_lr, critic_lr=cfg.critic_lr, lowp=self.lowp,
             fused_adam=cfg.fused_adam, compile_grads=bool(cfg.compile),
+            cpp_wrapper=cfg.compile_cpp_wrapper,
         )
         buffers = tuple(t.unsqueeze(0) for t in
                         (replay.obs, replay.actions, replay.rewards, replay.next_obs, replay.terminated))
