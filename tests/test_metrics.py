@@ -154,3 +154,26 @@ def test_plots_label_several_controllers_and_write_png(tmp_path):
     assert "thrust [N]" in axes[2].get_ylabel()
     with pytest.raises(ValueError, match="at least one"):
         plot_episodes([])
+
+
+def test_trailing_mean_by_hand() -> None:
+    from uuvrl.experiments.plotting import trailing_mean
+
+    y = np.array([[1.0, 3.0, 5.0, 7.0], [0.0, 0.0, 4.0, 4.0]])
+    np.testing.assert_allclose(trailing_mean(y, 2), [[1, 2, 4, 6], [0, 0, 2, 4]])
+    np.testing.assert_allclose(trailing_mean(y, 1), y)
+
+
+def test_training_plot_clips_the_reward_axis_to_the_curves_not_one_diverging_episode() -> None:
+    from uuvrl.experiments.plotting import plot_training
+
+    rng = np.random.default_rng(0)
+    runs = [{"mean_step_reward": -3 + 0.1 * rng.standard_normal(100)} for _ in range(3)]
+    runs[0]["mean_step_reward"][50] = -500.0  # one diverging episode of one seed
+    fig = plot_training({"TD3": runs}, smooth=5)
+    ax = fig.axes[0]
+    bottom, top = ax.get_ylim()
+    # the mean curve dips to about -36 over the 5 smoothed episodes; its band reaches ~-180
+    assert -100 < bottom < -36 and -3 < top < 10 and "clipped" in ax.get_title()
+    calm = plot_training({"TD3": [{"mean_step_reward": -3 + 0.1 * rng.standard_normal(100)}]})
+    assert "clipped" not in calm.axes[0].get_title()

@@ -153,12 +153,26 @@ def read_progress(path: str | Path) -> dict[str, np.ndarray]:
     return out
 
 
+def trailing_mean(y: np.ndarray, window: int) -> np.ndarray:
+    """Mean of the last ``window`` values along the last axis (fewer at the start)."""
+    if window <= 1:
+        return np.asarray(y, dtype=float)
+    c = np.cumsum(np.asarray(y, dtype=float), axis=-1)
+    out = c.copy()
+    out[..., window:] = c[..., window:] - c[..., :-window]
+    count = np.minimum(np.arange(1, y.shape[-1] + 1), window)
+    return out / count
+
+
 def plot_training(
     curves: Mapping[str, Sequence[Mapping[str, np.ndarray]]], path: str | Path | None = None,
-    title: str = "",
+    title: str = "", smooth: int = 1,
 ) -> Figure:
     """Mean per-step training reward (and BC loss where logged) per episode, one line per label;
-    with several runs (seeds) per label the line is their mean and the band a 95 % t-interval."""
+    with several runs (seeds) per label the line is their mean and the band a 95 % t-interval.
+    ``smooth``: each run's reward is first a trailing mean over that many episodes. A few
+    diverging episodes would flatten every curve: the reward axis then spans the mean curves
+    (from their 2nd percentile up) and says it is clipped."""
     from scipy import stats
 
     has_bc = any(np.isfinite(r.get("bc_loss", np.array([np.nan]))).any() for rs in curves.values()
@@ -166,6 +180,8 @@ def plot_training(
     fig = Figure(figsize=(9, 6.0 if has_bc else 3.6))
     FigureCanvasAgg(fig)
     axes = fig.subplots(2 if has_bc else 1, 1, squeeze=False)[:, 0]
+    means: list[np.ndarray] = []
+    extent = [np.inf, -np.inf]
     for i, (label, runs) in enumerate(curves.items()):
         style = _STYLES[i % len(_STYLES)]
         for ax, key in zip(axes, ("mean_step_reward", "bc_loss")):
@@ -176,16 +192,32 @@ def plot_training(
             y = np.stack([s[:n] for s in series])
             logged = np.isfinite(y).any(axis=0)  # e.g. BC loss only in the imitation phase
             y, ep = y[:, logged], np.arange(1, n + 1)[logged]
+            if key == "mean_step_reward":
+                y = trailing_mean(y, smooth)
             mean = np.nanmean(y, axis=0)
             (line,) = ax.plot(ep, mean, style, lw=1.5, label=f"{label} (n={len(series)})")
+            lo, hi = mean, mean
             if len(series) > 1:
                 sem = np.nanstd(y, axis=0, ddof=1) / np.sqrt(len(series))
                 half = stats.t.ppf(0.975, len(series) - 1) * sem
                 ax.fill_between(ep, mean - half, mean + half, color=line.get_color(), alpha=0.2)
+                lo, hi = mean - half, mean + half
+            if key == "mean_step_reward":
+                means.append(mean)
+                extent = [min(extent[0], float(np.nanmin(lo))), max(extent[1], float(np.nanmax(hi)))]
+    clipped = False
+    if means:
+        m = np.concatenate(means)
+        bottom, top = float(np.nanpercentile(m, 2)), float(np.nanmax(m))
+        span = max(top - bottom, 1e-9)
+        if extent[0] < bottom - 1.5 * span or extent[1] > top + 1.5 * span:
+            axes[0].set_ylim(bottom - 0.5 * span, top + 0.3 * span)
+            clipped = True
+    several = any(len(r) > 1 for r in curves.values())
+    what = f"trailing mean over {smooth} episodes" if smooth > 1 else "per episode"
     axes[0].set_ylabel("mean reward per step")
-    axes[0].set_title("training reward per episode" + (" (mean, 95 % interval over seeds)"
-                                                         if any(len(r) > 1 for r in curves.values())
-                                                         else ""), fontsize=10)
+    axes[0].set_title(f"training reward, {what}" + (" (mean, 95 % interval over seeds)" if several else "")
+                      + ("; y axis clipped to the mean curves" if clipped else ""), fontsize=10)
     if has_bc:
         axes[1].set_ylabel("BC loss (regression term)")
         axes[1].set_yscale("log")

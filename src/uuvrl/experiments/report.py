@@ -620,9 +620,10 @@ def render_campaign_report(out_dir: str | Path) -> Path:
         with warnings.catch_warnings():  # BC loss is NaN after the imitation phase
             warnings.simplefilter("ignore", RuntimeWarning)
             plot_training(curves, out / fig,
-                          f"{task}: training (mean over {settings.seeds} seeds, 95 % band)")
+                          f"{task}: training (mean over {settings.seeds} seeds, 95 % band)", smooth=window)
         lines += [f"## {task}", "", f"![training {task}]({fig})", "",
-                  "Top: mean reward per step of each training episode (Fig. 6 / 16 analogue); bottom: "
+                  f"Top: mean reward per step of each training episode, trailing mean over {window} "
+                  "episodes (Fig. 6 / 16 analogue); bottom: "
                   "the IL-TD3 behaviour-cloning loss during imitation (Fig. 5 / 15 analogue).", ""]
         t_lines, t_raw = reward_blocks_table(data, task, block)
         table_no = 3 if task == "task1" else 4
