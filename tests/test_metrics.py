@@ -156,14 +156,6 @@ def test_plots_label_several_controllers_and_write_png(tmp_path):
         plot_episodes([])
 
 
-def test_trailing_mean_by_hand() -> None:
-    from uuvrl.experiments.plotting import trailing_mean
-
-    y = np.array([[1.0, 3.0, 5.0, 7.0], [0.0, 0.0, 4.0, 4.0]])
-    np.testing.assert_allclose(trailing_mean(y, 2), [[1, 2, 4, 6], [0, 0, 2, 4]])
-    np.testing.assert_allclose(trailing_mean(y, 1), y)
-
-
 def test_training_plot_clips_the_reward_axis_to_the_curves_not_one_diverging_episode() -> None:
     from uuvrl.experiments.plotting import plot_training
 

@@ -117,3 +117,22 @@ def test_quick_campaign_end_to_end_resumes_and_re_renders(tmp_path: Path, capsys
     assert sorted(p.parent.name for p in exp.rglob("actor.onnx")) == [
         f"task{t}_algorithm-il-td3_seed-{k}" for t in (1, 2) for k in (0, 1)]
     assert main(["report", str(out), "--export", str(out)]) == 2
+
+
+def test_convergence_claim_names_the_episode_the_others_reach_il_td3s_start() -> None:
+    import numpy as np
+
+    from uuvrl.experiments.report import CampaignData, _why_started_high
+
+    class Curves(CampaignData):
+        def progress(self, res):  # type: ignore[no-untyped-def]
+            return {"mean_step_reward": res["curve"]}
+
+    ramp = np.concatenate([np.full(10, -15.0), np.linspace(-15, -1, 40), np.full(50, -1.0)])
+    il = np.concatenate([np.full(50, -3.0), np.full(50, -2.0)])  # the PID's level, then better
+    data = Curves(Path("."), {"task1": {"il-td3": [{"curve": il}], "td3": [{"curve": ramp}]}}, {}, [])
+    why = _why_started_high(data, "task1", 5)
+    # smoothed over 5 episodes the ramp first reaches -3 at episode 10 + 35 + 2 = 47
+    assert "-3 per step" in why and "TD3 first reaches it at episode 47 (1/1 seeds)" in why
+    flat = Curves(Path("."), {"task1": {"il-td3": [{"curve": il}], "td3": [{"curve": il}]}}, {}, [])
+    assert _why_started_high(flat, "task1", 5) == ""  # both start alike: nothing to explain

@@ -153,17 +153,6 @@ def read_progress(path: str | Path) -> dict[str, np.ndarray]:
     return out
 
 
-def trailing_mean(y: np.ndarray, window: int) -> np.ndarray:
-    """Mean of the last ``window`` values along the last axis (fewer at the start)."""
-    if window <= 1:
-        return np.asarray(y, dtype=float)
-    c = np.cumsum(np.asarray(y, dtype=float), axis=-1)
-    out = c.copy()
-    out[..., window:] = c[..., window:] - c[..., :-window]
-    count = np.minimum(np.arange(1, y.shape[-1] + 1), window)
-    return out / count
-
-
 def plot_training(
     curves: Mapping[str, Sequence[Mapping[str, np.ndarray]]], path: str | Path | None = None,
     title: str = "", smooth: int = 1,
@@ -192,8 +181,10 @@ def plot_training(
             y = np.stack([s[:n] for s in series])
             logged = np.isfinite(y).any(axis=0)  # e.g. BC loss only in the imitation phase
             y, ep = y[:, logged], np.arange(1, n + 1)[logged]
-            if key == "mean_step_reward":
-                y = trailing_mean(y, smooth)
+            if key == "mean_step_reward" and smooth > 1:
+                from uuvrl.experiments.stats import smooth as trailing_mean
+
+                y = np.stack([trailing_mean(row, smooth) for row in y])
             mean = np.nanmean(y, axis=0)
             (line,) = ax.plot(ep, mean, style, lw=1.5, label=f"{label} (n={len(series)})")
             lo, hi = mean, mean

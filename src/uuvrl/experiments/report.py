@@ -35,6 +35,7 @@ from uuvrl.experiments.stats import (
     block_means,
     convergence_episode,
     reduction,
+    smooth,
     t_interval,
 )
 from uuvrl.experiments.sweep import (
@@ -438,6 +439,34 @@ def _why_fault(fault: Interval, normal: Interval, near: bool, limit: float) -> s
     return f"close to normal, but normal itself is {normal.mean:.2g} m"
 
 
+def _why_started_high(data: CampaignData, task: str, window: int) -> str:
+    """The convergence metric's blind spot, stated where it applies: each curve is counted from
+    its own start, and IL-TD3's first episodes are the PID's (imitation phase). Says when the
+    other algorithms first reach that starting level (smoothed, mean over seeds)."""
+    il = [data.progress(r)["mean_step_reward"] for r in data.train[task].get("il-td3", [])]
+    il = [y for y in il if len(y) >= window]
+    if not il:
+        return ""
+    start = float(np.mean([np.mean(y[:window]) for y in il]))
+    parts = []
+    for algo in _algos(data, task):
+        if algo == "il-td3":
+            continue
+        eps = []
+        for r in data.train[task][algo]:
+            y = data.progress(r)["mean_step_reward"]
+            if np.mean(y[:window]) >= start:
+                return ""  # it started as high: no blind spot
+            hit = np.flatnonzero(smooth(y, window) >= start)
+            eps.append(float(hit[0] + 1) if hit.size else math.nan)
+        reached = [e for e in eps if math.isfinite(e)]
+        when = (f"episode {np.mean(reached):.0f} ({len(reached)}/{len(eps)} seeds)" if reached
+                else "never")
+        parts.append(f"{_label(algo)} first reaches it at {when}")
+    return (f"; each curve counts from its own start, and IL-TD3 starts at the PID's level "
+            f"({start:.3g} per step in the imitation phase): " + ", ".join(parts))
+
+
 def paper_claims(data: CampaignData, window: int) -> list[Claim]:
     """The paper's claims (PAPER_NOTES) with our numbers and a verdict each."""
     out: list[Claim] = []
@@ -520,12 +549,14 @@ def paper_claims(data: CampaignData, window: int) -> list[Claim]:
         ratios = {a: m[a] / m[il] for a in algos if a != il and m[il] > 0}
         text = ", ".join(f"{_label(a)} / IL-TD3 = {r:.2f}" for a, r in ratios.items())
         worst = min(ratios.values(), default=math.nan)
+        why = ("" if worst >= 1.5 else "IL-TD3 gets there no sooner than "
+               + ", ".join(_label(a) for a, r in ratios.items() if r <= 1.0) if worst <= 1.0
+               else "faster, but by less than 1.5x")
+        if worst < 1.5:
+            why += _why_started_high(data, task, window)
         out.append(Claim(f"IL-TD3 converges about 2x faster than TD3 and DDPG ({task})", "2x",
                          text or "n/a", _verdict(worst >= 1.5, worst > 1.0),
-                         "episodes to 90 % of the way to the final smoothed reward",
-                         "" if worst >= 1.5 else "IL-TD3 gets there no sooner than "
-                         + ", ".join(_label(a) for a, r in ratios.items() if r <= 1.0) if worst <= 1.0
-                         else "faster, but by less than 1.5x"))
+                         "episodes to 90 % of the way to the final smoothed reward", why))
     if "task1" in data.train and il in data.train["task1"]:
         pid = data.pid_metric("task1", "task1-normal", _usage)
         vals = data.metric("task1", il, "task1-normal", _usage)
