@@ -460,9 +460,8 @@ def _why_started_high(data: CampaignData, task: str, window: int) -> str:
             hit = np.flatnonzero(smooth(y, window) >= start)
             eps.append(float(hit[0] + 1) if hit.size else math.nan)
         reached = [e for e in eps if math.isfinite(e)]
-        when = (f"episode {np.mean(reached):.0f} ({len(reached)}/{len(eps)} seeds)" if reached
-                else "never")
-        parts.append(f"{_label(algo)} first reaches it at {when}")
+        parts.append(f"{_label(algo)} first reaches it at episode {np.mean(reached):.0f} "
+                     f"({len(reached)}/{len(eps)} seeds)" if reached else f"{_label(algo)} never does")
     return (f"; each curve counts from its own start, and IL-TD3 starts at the PID's level "
             f"({start:.3g} per step in the imitation phase): " + ", ".join(parts))
 
