@@ -25,6 +25,7 @@ from uuvrl.experiments.sweep import (
     failed_result,
     load_grid,
     result_rows,
+    run_batch_safely,
     run_local,
     run_one,
     run_safely,
@@ -368,3 +369,13 @@ def test_progress_counts_a_batched_seed_as_its_share_of_the_batch() -> None:
     prog.update({"status": "ok", "run_id": "pid", "wall_s": 100.0})
     # per-run times 100 (a quarter of the batch each) and 100: 3 runs left on 2 workers
     assert prog.eta_s() == pytest.approx(100.0 * 3 / 2)
+
+
+def test_a_failing_seed_batch_reports_each_run_failed_with_its_error(tmp_path: Path) -> None:
+    grid = {"base": TD3, "set": {**TINY, "train.episodes": 2}, "seeds": [0, 1]}
+    # a scenario that vanished after the grid was checked: the batch trains, then evaluation fails
+    specs = [dataclasses.replace(s, scenarios=("no-such-scenario",)) for s in expand_grid(grid)]
+    res = run_batch_safely(_batched(specs), tmp_path)
+    assert [r["status"] for r in res] == ["failed", "failed"]
+    assert all("no-such-scenario" in r["error"] for r in res)
+    assert all((tmp_path / "runs" / r["run_id"] / "error.json").exists() for r in res)

@@ -636,19 +636,9 @@ def run_batch_safely(units: Sequence[RunSpec | Mapping[str, Any]], out_dir: str 
     t0 = time.perf_counter()
     try:
         return run_seed_batch(specs, out_dir)
-    except Exception as err:
-        tb = traceback.format_exc()
-        out = []
-        for spec in specs:
-            done = completed_result(spec, out_dir)
-            if done is not None:
-                out.append(done)
-                continue
-            res = failed_result(spec, f"{type(err).__name__}: {err}", tb, time.perf_counter() - t0)
-            with contextlib.suppress(OSError):
-                write_json(run_dir_of(spec, out_dir) / "error.json", res)
-            out.append(res)
-        return out
+    except Exception as err:  # runs of the batch filed before the error stay done
+        wall = time.perf_counter() - t0
+        return [completed_result(spec, out_dir) or record_failure(spec, out_dir, err, wall) for spec in specs]
 
 
 def _write_timeseries(path: Path, columns: Mapping[str, Any]) -> None:
@@ -672,11 +662,16 @@ def run_safely(spec: RunSpec | Mapping[str, Any], out_dir: str | Path) -> dict[s
     try:
         return run_one(spec, out_dir)
     except Exception as err:  # a crashed run is reported, never stops the others
-        res = failed_result(spec, f"{type(err).__name__}: {err}", traceback.format_exc(),
-                            time.perf_counter() - t0)
-        with contextlib.suppress(OSError):
-            write_json(run_dir_of(spec, out_dir) / "error.json", res)
-        return res
+        return record_failure(spec, out_dir, err, time.perf_counter() - t0)
+
+
+def record_failure(spec: RunSpec, out_dir: str | Path, err: BaseException, wall_s: float) -> dict[str, Any]:
+    """The ``failed`` result of ``spec`` for the exception being handled, also written to the run's
+    ``error.json``."""
+    res = failed_result(spec, f"{type(err).__name__}: {err}", traceback.format_exc(), wall_s)
+    with contextlib.suppress(OSError):
+        write_json(run_dir_of(spec, out_dir) / "error.json", res)
+    return res
 
 
 def failed_result(spec: RunSpec, error: str, tb: str = "", wall_s: float = math.nan) -> dict[str, Any]:
