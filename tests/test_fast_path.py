@@ -164,6 +164,33 @@ def test_seed_batch_equals_separate_fast_runs() -> None:
         assert bs["actor_loss"] == pytest.approx(st["actor_loss"], rel=1e-5)
 
 
+def test_seed_batch_critic_warmup_equals_separate_il_td3_runs() -> None:
+    from uuvrl.learning.il_td3 import ILTD3
+    from uuvrl.learning.seeds import SeedBatchAgent
+    cfg = AlgoConfig(name="il-td3", actor_hidden=(32, 24), critic_hidden=(40, 30), batch_size=50,
+                     matmul_dtype="float32", m_min=100, critic_warmup_updates=150, updates_per_step=2)
+    seeds = [3, 7]
+    batch = SeedBatchAgent(OBS, ACT, cfg, seeds)
+    singles = [ILTD3(OBS, ACT, cfg, seed=s) for s in seeds]
+    rbs = [filled_replay(seed=s) for s in seeds]
+    for s, rb in enumerate(rbs):
+        batch.replays[s].add(rb.obs[: rb.size], rb.actions[: rb.size], rb.rewards[: rb.size],
+                             rb.next_obs[: rb.size], rb.terminated[: rb.size])
+        batch.replays[s].generator.set_state(rb.generator.get_state())
+    batch.train(2)  # switch (150 critic-only updates in 2 rounds), then 2 TD3 updates
+    for il, rb in zip(singles, rbs):
+        il.phase = "rl"
+        il.learn_step(rb)  # the same, one seed
+    assert batch.n_critic_updates == 2
+    for s, il in enumerate(singles):
+        assert il.td3.n_critic_updates == 2
+        for layer in range(len(il.td3.qf.weights)):
+            torch.testing.assert_close(batch.qf[2 * layer][2 * s: 2 * s + 2], il.td3.qf.weights[layer],
+                                       rtol=1e-5, atol=1e-6)
+        for p, q in zip(il.actor.parameters(), batch.actor_module(s).parameters()):
+            torch.testing.assert_close(q, p, rtol=1e-5, atol=1e-6)
+
+
 SMALL = [
     "env.max_steps=20", "algo.actor_hidden=[16, 16]", "algo.critic_hidden=[16, 16]",
     "algo.batch_size=16", "algo.bc_batch_size=16", "algo.buffer_size=200", "algo.m_min=40",

@@ -268,7 +268,7 @@ def test_il_td3_phases_bc_then_switch_copies_actor_to_target() -> None:
                                                      agent.td3.actor_target.parameters()))
 
     assert not same()
-    agent.switch_to_rl()
+    agent.switch_to_rl(rb)
     assert same()
     agent.learn_step(rb)
     assert agent.td3.n_critic_updates == cfg.updates_per_step
@@ -286,3 +286,27 @@ def test_td3_agent_warms_up_with_uniform_actions() -> None:
     assert a.min() >= -1 and a.max() <= 1 and abs(a.mean()) < 0.05 and a.std() > 0.55  # uniform: 0.577
     agent.learn_step(rb)
     assert agent.td3.n_critic_updates == 0
+
+
+@pytest.mark.parametrize("fast_update", [False, True])
+def test_critic_warmup_trains_only_the_critics_and_counts_no_update(fast_update: bool) -> None:
+    base = AlgoConfig(actor_hidden=(8,), critic_hidden=(8,), batch_size=8, m_min=40, fused_adam=False,
+                      fast_update=fast_update, matmul_dtype="float32", critic_warmup_updates=700)
+    agent = make_agent(2, 1, base, seed=0)
+    assert isinstance(agent, ILTD3)
+    rb = ReplayBuffer(100, 2, 1)
+    rb.add(np.ones((50, 2)), np.full((50, 1), 0.5), np.ones(50), np.ones((50, 2)), np.zeros(50))
+    actor = [p.detach().clone() for p in agent.actor.parameters()]
+    critic = [p.detach().clone() for p in agent.td3.qf.parameters()]
+    agent.switch_to_rl(rb)
+    assert all(torch.equal(a, p) for a, p in zip(actor, agent.actor.parameters()))  # no actor step
+    assert not all(torch.equal(c, p) for c, p in zip(critic, agent.td3.qf.parameters()))
+    # seven rounds of 100, the target critics copied after the last
+    assert all(torch.equal(t, p) for t, p in zip(agent.td3.qf_target.parameters(), agent.td3.qf.parameters()))
+    assert (agent.td3.n_critic_updates, agent.td3.n_actor_updates) == (0, 0)
+    # reward 1 every step, never terminal: each round adds at most one discounted step to Q, so
+    # after 7 rounds Q lies above 2 (two rounds' worth: the target copies carry value) and below
+    # sum_{j<7} 0.99^j = 6.8 (the limit of 7 perfectly fitted rounds)
+    q = agent.td3.qf(torch.ones(1, 2), torch.full((1, 1), 0.5))
+    assert 2.0 < float(q.min()) <= float(q.max()) < 6.8
+    assert agent.end_episode(rb)["critic_loss"] > 0  # the warm-up's losses are logged

@@ -15,6 +15,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="training seeds per algorithm (default 5; quick 2)")
     p.add_argument("--tasks", nargs="+", default=["task1", "task2"], metavar="TASK",
                    help="task1 and/or task2 (default both)")
+    p.add_argument("--algorithms", nargs="+", default=["il-td3", "td3", "ddpg"], metavar="ALGO",
+                   help="il-td3, td3 and/or ddpg (default all three)")
     p.add_argument("--episodes", type=int, default=None,
                    help="override train.episodes (default: the presets' 400 / 200; quick 12)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
@@ -35,11 +37,13 @@ def run(args: argparse.Namespace) -> int:
 
     seeds = args.seeds if args.seeds is not None else (2 if args.quick else 5)
     settings = CampaignSettings(seeds=seeds, tasks=tasks_arg(args.tasks), quick=args.quick,
+                                algorithms=tuple(args.algorithms),
                                 episodes=args.episodes, batch_seeds=args.batch_seeds,
                                 overrides=tuple(parse_override(o) for o in args.overrides))
     out = args.out or Path("out/reproduce-quick" if args.quick else "out/reproduce")
     cmd = (f"uuvrl reproduce{' --quick' if args.quick else ''} --seeds {seeds} --tasks "
            f"{' '.join(settings.tasks)}"
+           + ("" if len(settings.algorithms) == 3 else f" --algorithms {' '.join(settings.algorithms)}")
            + (f" --episodes {args.episodes}" if args.episodes else "")
            + "".join(f" --set {o}" for o in args.overrides)
            + ("" if args.batch_seeds else " --no-batch-seeds") + f" --out {out}")

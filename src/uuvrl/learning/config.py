@@ -86,6 +86,10 @@ class AlgoConfig:
     target_smoothing: bool = _f(True, "target policy smoothing noise (DDPG: false)")
     updates_per_step: int = _f(4, "critic updates per env step (paper's 4; actor gets 4/f)")
     m_min: int = _f(60_000, "IL-TD3: transitions gathered by the PID (with BC) before TD3 starts")
+    critic_warmup_updates: int = _f(
+        0, "IL-TD3: critic-only updates on the demonstrations when the RL phase starts, before the "
+        "actor's first RL update (0 = the paper's Algorithm 1; docs/learning.md)"
+    )
     warmup_steps: int = _f(6_000, "TD3/DDPG: uniform-random action steps before learning")
     bc_batch_size: int = _f(64, "BC mini-batch size K")
     bc_iterations: int = _f(10, "BC gradient steps per episode (paper's T = 10)")
@@ -120,6 +124,8 @@ class AlgoConfig:
         for key in ("batch_size", "buffer_size", "policy_delay", "updates_per_step", "bc_batch_size"):
             if getattr(self, key) < 1:
                 raise ValueError(f"algo.{key} must be >= 1, got {getattr(self, key)}")
+        if self.critic_warmup_updates < 0:
+            raise ValueError(f"algo.critic_warmup_updates must be >= 0, got {self.critic_warmup_updates}")
         if self.m_min > self.buffer_size:
             raise ValueError(f"algo.m_min ({self.m_min}) must be <= algo.buffer_size ({self.buffer_size})")
 

@@ -6,6 +6,11 @@
   the buffer. The critics are not trained.
 - At the first RL step the target actor is set to the pre-trained actor (the critic targets
   still equal their untrained critics), then TD3 runs unchanged on the same buffer.
+- Not in the paper (``algo.critic_warmup_updates``, default 0 = off): before that first RL
+  update, the critics take critic-only updates on the demonstrations (:func:`warmup_rounds`),
+  so that the actor's first RL gradients come from critics that know the cloned policy's
+  values rather than from random ones (results/paper/README.md: without it the first RL
+  episodes destroy the cloned policy).
 
 With the paper's m_min = 60,000 and M = 600 the imitation phase is exactly the first 100
 episodes. The phase is fixed per episode (the paper checks the buffer size each step; the two
@@ -21,6 +26,16 @@ from uuvrl.learning.config import AlgoConfig
 from uuvrl.learning.networks import Actor
 from uuvrl.learning.replay import ReplayBuffer
 from uuvrl.learning.td3 import TD3, TD3Agent
+
+WARMUP_ROUND = 100
+"""Critic warm-up: updates between copies of the critics into their targets."""
+
+
+def warmup_rounds(n_updates: int) -> list[int]:
+    """IL-TD3's critic warm-up as rounds of at most :data:`WARMUP_ROUND` critic-only updates, the
+    target critics set to the critics after each (the target actor is the cloned actor, fixed):
+    fitted evaluation of the cloned policy on the demonstrations, before any actor update."""
+    return [min(WARMUP_ROUND, n_updates - k) for k in range(0, n_updates, WARMUP_ROUND)]
 
 
 class ILTD3:
@@ -50,9 +65,13 @@ class ILTD3:
         """RL-phase behaviour action (eq. 12); the trainer asks the expert in the imitation phase."""
         return self.td3.act(obs, explore=True)
 
-    def switch_to_rl(self) -> None:
-        """Phase switch: the target actor starts from the pre-trained actor."""
+    def switch_to_rl(self, replay: ReplayBuffer) -> None:
+        """Phase switch: the target actor starts from the pre-trained actor; with
+        ``critic_warmup_updates`` the critics first learn the demonstrations' values."""
         self.td3.actor_target.load_state_dict(self.td3.actor.state_dict())
+        for n in warmup_rounds(self.cfg.critic_warmup_updates):
+            self.td3.train(replay, n, critic_only=True)
+            self.td3.qf_target.load_state_dict(self.td3.qf.state_dict())
         self.switched = True
 
     def learn_step(self, replay: ReplayBuffer) -> None:
@@ -60,7 +79,7 @@ class ILTD3:
         if self.phase != "rl":
             return
         if not self.switched:
-            self.switch_to_rl()
+            self.switch_to_rl(replay)
         self.td3.train(replay, self.cfg.updates_per_step)
 
     def end_episode(self, replay: ReplayBuffer) -> dict[str, float]:

@@ -147,13 +147,21 @@ class SeedBatchAgent:
 
     # ---- learning -----------------------------------------------------------------------------
     def switch_to_rl(self) -> None:
-        """IL-TD3's phase switch for every seed: target actor := pre-trained actor."""
+        """IL-TD3's phase switch for every seed: target actor := pre-trained actor, then the
+        critic warm-up of :meth:`uuvrl.learning.il_td3.ILTD3.switch_to_rl`."""
+        from uuvrl.learning.il_td3 import warmup_rounds
+
         for t, o in zip(self.actor_target, self.actor):
             t.copy_(o)
         self.switched = True
+        for n in warmup_rounds(self.cfg.critic_warmup_updates):
+            self.train(n, critic_only=True)
+            for t, o in zip(self.qf_target, self.qf):
+                t.copy_(o)
 
-    def train(self, n_updates: int) -> None:
-        """``n_updates`` TD3 updates of every seed in one batched call."""
+    def train(self, n_updates: int, critic_only: bool = False) -> None:
+        """``n_updates`` TD3 updates of every seed in one batched call (``critic_only``: as in
+        :meth:`uuvrl.learning.td3.TD3.train`)."""
         cfg = self.cfg
         if cfg.name == "il-td3" and not self.switched:
             self.switch_to_rl()
@@ -172,7 +180,8 @@ class SeedBatchAgent:
             idx = torch.stack(per_seed_idx, dim=1)  # (k, S, B)
             noise = torch.stack(per_seed_noise, dim=1)  # (k, S, B, a)
         assert idx is not None
-        pattern = tuple((self.n_critic_updates + i + 1) % cfg.policy_delay == 0 for i in range(n_updates))
+        pattern = tuple(not critic_only and (self.n_critic_updates + i + 1) % cfg.policy_delay == 0
+                        for i in range(n_updates))
         settings: dict[str, Any] = dict(
             pattern=pattern, actor_linear=False, n_critics=self.n_critics, gamma=cfg.gamma,
             policy_noise=cfg.policy_noise, noise_clip=cfg.noise_clip, tau=cfg.tau,
@@ -186,7 +195,7 @@ class SeedBatchAgent:
         self._stats += total
         self._n_stats[0] += n_updates
         self._n_stats[1] += sum(pattern)
-        self.n_critic_updates += n_updates
+        self.n_critic_updates += 0 if critic_only else n_updates
 
     def bc(self, s: int) -> None:
         """``bc_iterations`` steps of eq. 13 for seed ``s`` only (its slice of the actor)."""

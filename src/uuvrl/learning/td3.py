@@ -105,18 +105,21 @@ class TD3:
         q_next = self.qf_target(batch.next_obs, next_actions)
         return td_target(batch.rewards, batch.terminated, q_next, self.cfg.gamma)
 
-    def update(self, batch: Batch) -> None:
-        """One critic update; every ``policy_delay``-th also an actor and a soft target update."""
+    def update(self, batch: Batch, critic_only: bool = False) -> None:
+        """One critic update; every ``policy_delay``-th also an actor and a soft target update.
+        ``critic_only``: the critic update alone, not counted (see :meth:`train`)."""
         y = self.target(batch)
         q = self.qf(batch.obs, batch.actions)  # (n_critics, B)
         qf_loss = (q - y).square().mean(dim=1).sum()
         self.qf_optimizer.zero_grad(set_to_none=True)
         qf_loss.backward()
         self.qf_optimizer.step()
-        self.n_critic_updates += 1
         self._stats[0] += qf_loss.detach()
         self._stats[2] += q.detach()[0].mean()
         self._n_stats[0] += 1
+        if critic_only:
+            return
+        self.n_critic_updates += 1
         if self.n_critic_updates % self.cfg.policy_delay == 0:
             actor_loss = -self.qf(batch.obs, self.actor(batch.obs), members=1)[0].mean()
             # gradients for the actor only: the critic's weight gradients are not computed
@@ -136,14 +139,16 @@ class TD3:
         for online, target in ((self.actor, self.actor_target), (self.qf, self.qf_target)):
             torch._foreach_lerp_(list(target.parameters()), list(online.parameters()), tau)
 
-    def train(self, replay: ReplayBuffer, n_updates: int) -> None:
+    def train(self, replay: ReplayBuffer, n_updates: int, critic_only: bool = False) -> None:
         """``n_updates`` critic updates on fresh mini-batches of ``batch_size`` (the fast path
-        when ``algo.fast_update``, else :meth:`update` each time; same draws, same maths)."""
+        when ``algo.fast_update``, else :meth:`update` each time; same draws, same maths).
+        ``critic_only``: no actor or soft target updates, and the updates do not count towards
+        the policy delay (IL-TD3's critic warm-up)."""
         if self.cfg.fast_update:
-            self.train_fast(replay, n_updates)
+            self.train_fast(replay, n_updates, critic_only)
             return
         for _ in range(n_updates):
-            self.update(replay.sample(self.cfg.batch_size))
+            self.update(replay.sample(self.cfg.batch_size), critic_only)
 
     def _flat(self) -> tuple[list[torch.Tensor], ...]:
         """Flat ``[w0, b0, w1, b1, ...]`` of actor, actor target, critics, critic targets."""
@@ -167,7 +172,7 @@ class TD3:
         self._fast_cache = c
         return c
 
-    def train_fast(self, replay: ReplayBuffer, n_updates: int) -> None:
+    def train_fast(self, replay: ReplayBuffer, n_updates: int, critic_only: bool = False) -> None:
         """``n_updates`` updates through :func:`uuvrl.learning.fast.td3_steps`: the same index
         and noise draws as :meth:`update` (in the same order), then one call that gathers the
         batches and runs every update (compiled when ``algo.compile``)."""
@@ -177,7 +182,7 @@ class TD3:
             idx.append(replay.sample_indices(cfg.batch_size))
             if cfg.target_smoothing:
                 noise.append(torch.randn((cfg.batch_size, self.act_dim), generator=self.generator))
-        pattern = tuple((self.n_critic_updates + i + 1) % cfg.policy_delay == 0
+        pattern = tuple(not critic_only and (self.n_critic_updates + i + 1) % cfg.policy_delay == 0
                         for i in range(n_updates))
         actor, actor_target, qf, qf_target, actor_adam, qf_adam = self._fast_state()
         settings: dict[str, Any] = dict(
@@ -202,7 +207,7 @@ class TD3:
         self._stats[2] += total[2, 0]
         self._n_stats[0] += n_updates
         self._n_stats[1] += n_actor
-        self.n_critic_updates += n_updates
+        self.n_critic_updates += 0 if critic_only else n_updates
         self.n_actor_updates += n_actor
 
     # ---- logging -------------------------------------------------------------------------
