@@ -307,6 +307,7 @@ def test_critic_warmup_trains_only_the_critics_and_counts_no_update(fast_update:
     # reward 1 every step, never terminal: each round adds at most one discounted step to Q, so
     # after 7 rounds Q lies above 2 (two rounds' worth: the target copies carry value) and below
     # sum_{j<7} 0.99^j = 6.8 (the limit of 7 perfectly fitted rounds)
-    q = agent.td3.qf(torch.ones(1, 2), torch.full((1, 1), 0.5))
+    with torch.no_grad():
+        q = agent.td3.qf(torch.ones(1, 2), torch.full((1, 1), 0.5))
     assert 2.0 < float(q.min()) <= float(q.max()) < 6.8
     assert agent.end_episode(rb)["critic_loss"] > 0  # the warm-up's losses are logged
