@@ -5,7 +5,7 @@ per env step, compiled bf16 update), runs two 600-step episodes to warm up, then
 ``torch.profiler``'s table of self CPU time over the next episode. Divide by the episode's
 steps (600) for the time per update.
 
-    python benchmarks/profile_update.py [--rows 30]
+    python benchmarks/profile_update.py [--rows 30] [--kernel-profile]
 """
 
 from __future__ import annotations
@@ -26,7 +26,13 @@ def main() -> None:
     ap.add_argument("--rows", type=int, default=30)
     ap.add_argument("--set", action="append", default=["algo.compile=true"],
                     help="config overrides of the profiled variant (default: compiled fast path)")
+    ap.add_argument("--kernel-profile", action="store_true",
+                    help="also time each of inductor's generated C++ kernels (rows graph_N_cpp_...)")
     args = ap.parse_args()
+    if args.kernel_profile:
+        import torch._inductor.config as inductor_config
+
+        inductor_config.cpp.enable_kernel_profile = True
     with tempfile.TemporaryDirectory() as tmp:
         ours = Ours(args.set, 1000, Path(tmp))
         print(f"warm-up: {ours.run(600):.0f} env steps/s, then {ours.run(600):.0f}")

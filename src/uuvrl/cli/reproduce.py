@@ -15,8 +15,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="training seeds per algorithm (default 5; quick 2)")
     p.add_argument("--tasks", nargs="+", default=["task1", "task2"], metavar="TASK",
                    help="task1 and/or task2 (default both)")
-    p.add_argument("--algorithms", nargs="+", default=["il-td3", "td3", "ddpg"], metavar="ALGO",
-                   help="il-td3, td3 and/or ddpg (default all three)")
+    from uuvrl.experiments.campaign import ALGORITHMS
+
+    p.add_argument("--algorithms", nargs="+", default=list(ALGORITHMS), choices=ALGORITHMS,
+                   metavar="ALGO", help=f"{', '.join(ALGORITHMS)} (default all three)")
     p.add_argument("--episodes", type=int, default=None,
                    help="override train.episodes (default: the presets' 400 / 200; quick 12)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
@@ -32,7 +34,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from uuvrl.experiments.campaign import CampaignSettings, run_campaign, tasks_arg
+    from uuvrl.experiments.campaign import ALGORITHMS, CampaignSettings, run_campaign, tasks_arg
     from uuvrl.learning.config import parse_override
 
     seeds = args.seeds if args.seeds is not None else (2 if args.quick else 5)
@@ -43,7 +45,8 @@ def run(args: argparse.Namespace) -> int:
     out = args.out or Path("out/reproduce-quick" if args.quick else "out/reproduce")
     cmd = (f"uuvrl reproduce{' --quick' if args.quick else ''} --seeds {seeds} --tasks "
            f"{' '.join(settings.tasks)}"
-           + ("" if len(settings.algorithms) == 3 else f" --algorithms {' '.join(settings.algorithms)}")
+           + ("" if set(settings.algorithms) == set(ALGORITHMS)
+              else f" --algorithms {' '.join(settings.algorithms)}")
            + (f" --episodes {args.episodes}" if args.episodes else "")
            + "".join(f" --set {o}" for o in args.overrides)
            + ("" if args.batch_seeds else " --no-batch-seeds") + f" --out {out}")

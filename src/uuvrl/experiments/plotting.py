@@ -164,6 +164,8 @@ def plot_training(
     (from their 2nd percentile up) and says it is clipped."""
     from scipy import stats
 
+    from uuvrl.experiments.stats import smooth as trailing_mean
+
     has_bc = any(np.isfinite(r.get("bc_loss", np.array([np.nan]))).any() for rs in curves.values()
                  for r in rs)
     fig = Figure(figsize=(9, 6.0 if has_bc else 3.6))
@@ -182,8 +184,6 @@ def plot_training(
             logged = np.isfinite(y).any(axis=0)  # e.g. BC loss only in the imitation phase
             y, ep = y[:, logged], np.arange(1, n + 1)[logged]
             if key == "mean_step_reward" and smooth > 1:
-                from uuvrl.experiments.stats import smooth as trailing_mean
-
                 y = np.stack([trailing_mean(row, smooth) for row in y])
             mean = np.nanmean(y, axis=0)
             (line,) = ax.plot(ep, mean, style, lw=1.5, label=f"{label} (n={len(series)})")

@@ -23,7 +23,7 @@ import math
 import shutil
 import warnings
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -179,9 +179,15 @@ class CampaignData:
     train: Mapping[str, Mapping[str, Sequence[Mapping[str, Any]]]]
     pid: Mapping[str, Mapping[str, Any]]
     failed: Sequence[Mapping[str, Any]]
+    _progress: dict[str, dict[str, np.ndarray]] = field(default_factory=dict, repr=False, compare=False)
 
     def progress(self, res: Mapping[str, Any]) -> dict[str, np.ndarray]:
-        return read_progress_csv(self.out / RUNS_DIR / res["run_id"] / "progress.csv")
+        """The run's ``progress.csv`` as columns, read once per report (the tables, figures and
+        claims all ask for it)."""
+        rid = res["run_id"]
+        if rid not in self._progress:
+            self._progress[rid] = read_progress_csv(self.out / RUNS_DIR / rid / "progress.csv")
+        return self._progress[rid]
 
     def timeseries(self, res: Mapping[str, Any], scenario: str) -> Path:
         """The run's ``timeseries.csv`` on ``scenario`` (or ``.csv.gz``, as in an export)."""

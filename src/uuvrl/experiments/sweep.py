@@ -571,18 +571,19 @@ def seed_batches(specs: Sequence[RunSpec]) -> list[list[RunSpec]]:
     ``train.seed`` (what one seed batch can train), together; every other run alone. Order kept
     by each unit's first run."""
     units: list[list[RunSpec]] = []
-    open_: dict[str, list[RunSpec]] = {}
+    open_: dict[str, tuple[list[RunSpec], int]] = {}  # batch key -> its open unit, last seed
     for spec in specs:
         if spec.kind != "train" or not spec.batch:
             units.append([spec])
             continue
-        unit = open_.get(spec.batch)
-        if unit is not None and spec.config().train.seed == unit[-1].config().train.seed + 1:
+        seed = spec.config().train.seed
+        unit, last = open_.get(spec.batch, (None, None))
+        if unit is not None and last is not None and seed == last + 1:
             unit.append(spec)
-            continue
-        unit = [spec]
-        open_[spec.batch] = unit
-        units.append(unit)
+        else:
+            unit = [spec]
+            units.append(unit)
+        open_[spec.batch] = (unit, seed)
     return units
 
 
