@@ -32,6 +32,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import torch
+import torch._inductor.inductor_prims  # noqa: F401  (registers prims.inductor_force_stride_order)
 
 Layer = tuple[torch.Tensor, torch.Tensor]
 """A layer's weight (G, in, out) and bias (G, 1, out)."""
@@ -76,6 +77,16 @@ def resolve_matmul_dtype(name: str) -> bool:
 BF16 = torch.bfloat16
 
 
+def row_major(t: torch.Tensor) -> torch.Tensor:
+    """``t`` laid out row-major (contiguous). Under torch.compile a plain ``.contiguous()`` is
+    only a hint: inductor may keep the source's column-major order for a product's operand, and
+    oneDNN's bf16 products run ~1.5x slower with a column-major left operand (measured here), so
+    the order is forced with inductor's own stride-order primitive."""
+    if torch.compiler.is_compiling():
+        return torch.ops.prims.inductor_force_stride_order(t, torch.empty(t.shape, device="meta").stride())
+    return t.contiguous()
+
+
 def _lowp_layer(layer: int, n_layers: int, lowp: bool) -> bool:
     """bf16 only for hidden-to-hidden products: the narrow first layer and the scalar/action
     output layer stay float32 (cheap, and they carry the values the losses see)."""
@@ -104,7 +115,7 @@ def mlp_forward(
         saved.inputs.append(h)
         if _lowp_layer(i, n, lowp):
             # contiguous bf16 weights: a transposed view (the actor's nn.Linear) runs ~2x slower
-            h_lp, w_lp = h.to(BF16), w.to(BF16, memory_format=torch.contiguous_format)
+            h_lp, w_lp = h.to(BF16), row_major(w.to(BF16))
             saved.lowp.append((h_lp, w_lp))
             z = torch.matmul(h_lp, w_lp).to(torch.float32) + b
         else:
@@ -142,8 +153,8 @@ def mlp_backward(
                 h = h.expand(g.shape[0], *h.shape[1:])
             # the transposed left operand made contiguous: oneDNN's bf16 (and MKL's float32)
             # batched products run up to 2-3x slower on a transposed view (measured here)
-            gw = (torch.matmul(g.transpose(-1, -2).contiguous(), h) if transposed
-                  else torch.matmul(h.transpose(-1, -2).contiguous(), g))
+            gw = (torch.matmul(row_major(g.transpose(-1, -2)), h) if transposed
+                  else torch.matmul(row_major(h.transpose(-1, -2)), g))
             grads.append((gw.to(torch.float32), gz.sum(dim=-2, keepdim=True)))
         if i > 0 or input_grad:
             gh = torch.matmul(g, w.transpose(-1, -2)).to(torch.float32)
