@@ -52,15 +52,15 @@ LEVERS: dict[str, list[str]] = {
     "+ fast update (hand backward, sampling inside)": [
         "algo.compile=false", "algo.matmul_dtype=float32"],
     "+ bf16 hidden products": ["algo.compile=false", "algo.matmul_dtype=auto"],
-    "+ torch.compile": ["algo.compile=true", "algo.matmul_dtype=auto"],
+    "+ torch.compile (inductor's Python wrapper)": [
+        "algo.compile=true", "algo.matmul_dtype=auto", "algo.compile_cpp_wrapper=false"],
+    "+ inductor's C++ wrapper (the default fast path)": ["algo.compile=true"],
 }
 """Our variants, each adding one lever to the one above (config overrides)."""
-TWO_THREADS = {"fast path, 2 torch threads (information only)": [
-    "algo.compile=true", "algo.matmul_dtype=auto", "train.torch_threads=2"]}
+TWO_THREADS = {"fast path, 2 torch threads": ["algo.compile=true", "train.torch_threads=2"]}
 """With ``--two-threads``: the fast path with two threads (helps only on an idle machine)."""
-CPP_WRAPPER = {"fast path + inductor C++ wrapper (switch, off by default)": [
-    "algo.compile=true", "algo.matmul_dtype=auto", "algo.compile_cpp_wrapper=true"]}
-"""The C++ wrapper switch, measured beside the default fast path."""
+SB3_TWO_THREADS = "Stable-Baselines3 TD3, 2 torch threads"
+"""With ``--two-threads``: SB3 at torch's default thread count here, the like-for-like peer."""
 
 
 def process_settings() -> None:
@@ -114,12 +114,13 @@ class Ours:
 class Peer:
     """Stable-Baselines3 or SBX TD3 with the same networks and settings, learning in chunks."""
 
-    def __init__(self, lib: str, warmup: int) -> None:
+    def __init__(self, lib: str, warmup: int, threads: int = 1) -> None:
+        self.threads = threads
         if lib == "sb3":
             from stable_baselines3 import TD3
             from stable_baselines3.common.noise import NormalActionNoise
         else:
-            from sbx import TD3  # type: ignore[no-redef]
+            from sbx import TD3  # type: ignore[no-redef,assignment]
             from stable_baselines3.common.noise import NormalActionNoise
         env = gym.make(ENV_ID)
         n_act = env.action_space.shape[0]  # type: ignore[index]
@@ -133,9 +134,12 @@ class Peer:
         self.model.learn(warmup + 200)  # warm-up steps, then a few updates (JIT for SBX)
 
     def run(self, steps: int) -> float:
+        torch.set_num_threads(self.threads)
         t0 = time.perf_counter()
         self.model.learn(steps, reset_num_timesteps=False)
-        return steps / (time.perf_counter() - t0)
+        rate = steps / (time.perf_counter() - t0)
+        torch.set_num_threads(1)
+        return rate
 
 
 def seed_batch_worker(n_seeds: int, seconds: float, warmup: int, extra: list[str]) -> float:
@@ -207,7 +211,7 @@ def main() -> None:
     levers = LEVERS if args.levers == "all" else {k: LEVERS[k] for k in (names[0], names[-1])}
     variants: dict[str, Any] = {}
     t_setup: dict[str, float] = {}
-    ours = {**levers, **CPP_WRAPPER, **(TWO_THREADS if args.two_threads else {})}
+    ours = {**levers, **(TWO_THREADS if args.two_threads else {})}
     with tempfile.TemporaryDirectory() as tmp:
         for i, (name, ov) in enumerate(ours.items()):
             t0 = time.perf_counter()
@@ -217,6 +221,8 @@ def main() -> None:
         peers = []
         if not args.no_peers:
             peers.append("Stable-Baselines3 TD3")
+            if args.two_threads:
+                peers.append(SB3_TWO_THREADS)
             try:
                 import sbx  # noqa: F401
                 peers.append("SBX TD3 (JAX)")
@@ -224,7 +230,8 @@ def main() -> None:
                 print("SBX is not installed: skipped")
         for name in peers:
             t0 = time.perf_counter()
-            variants[name] = Peer("sb3" if name.startswith("Stable") else "sbx", args.warmup)
+            variants[name] = Peer("sb3" if name.startswith("Stable") else "sbx", args.warmup,
+                                  threads=2 if name == SB3_TWO_THREADS else 1)
             t_setup[name] = time.perf_counter() - t0
         rates: dict[str, list[float]] = {k: [] for k in variants}
         for r in range(args.rounds):
@@ -251,6 +258,10 @@ def main() -> None:
     for peer in (p for p in ("Stable-Baselines3 TD3", "SBX TD3 (JAX)") if p in med):
         out.setdefault("ratio_fast_to", {})[peer] = med[fastest] / med[peer]
         print(f"  fast path / {peer}: {med[fastest] / med[peer]:.2f}x")
+    two = next(iter(TWO_THREADS))
+    if two in med and SB3_TWO_THREADS in med:
+        out["ratio_two_threads"] = med[two] / med[SB3_TWO_THREADS]
+        print(f"  2 threads each: fast path / SB3 = {out['ratio_two_threads']:.2f}x")
     if not args.no_seeds:
         extra = LEVERS[fastest]
         seeds = several_seeds(args.seconds, args.warmup, extra)

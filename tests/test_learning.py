@@ -311,3 +311,13 @@ def test_critic_warmup_trains_only_the_critics_and_counts_no_update(fast_update:
         q = agent.td3.qf(torch.ones(1, 2), torch.full((1, 1), 0.5))
     assert 2.0 < float(q.min()) <= float(q.max()) < 6.8
     assert agent.end_episode(rb)["critic_loss"] > 0  # the warm-up's losses are logged
+
+
+def test_docs_config_table_matches_the_config_classes() -> None:
+    """docs/learning.md quotes keys_table(); a changed default or doc line must reach the docs."""
+    from pathlib import Path
+
+    from uuvrl.learning.config import keys_table
+
+    docs = (Path(__file__).resolve().parents[1] / "docs" / "learning.md").read_text(encoding="utf-8")
+    assert keys_table() in docs, "regenerate the table in docs/learning.md from keys_table()"

@@ -32,7 +32,6 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import torch
-import torch._inductor.inductor_prims  # noqa: F401  (registers prims.inductor_force_stride_order)
 
 Layer = tuple[torch.Tensor, torch.Tensor]
 """A layer's weight (G, in, out) and bias (G, 1, out)."""
@@ -227,6 +226,8 @@ def compiled(fn: Callable[..., Any], cpp_wrapper: bool = False, **static: Any) -
     (inductor also caches the generated code on disk, so a second process compiles faster).
     ``cpp_wrapper``: inductor calls its kernels from generated C++ instead of Python (fewer
     Python calls per update; a longer first compile)."""
+    import torch._inductor.inductor_prims  # registers prims.inductor_force_stride_order (row_major)
+
     options: dict[str, Any] | None = {"cpp_wrapper": True} if cpp_wrapper else None
     return torch.compile(functools.partial(fn, **static), dynamic=False, fullgraph=True,
                          options=options)
@@ -268,17 +269,21 @@ def _critic_input(obs: torch.Tensor, actions: torch.Tensor, n_critics: int) -> t
     return torch.cat([obs, actions], dim=-1).repeat_interleave(n_critics, dim=0)
 
 
+def gather(replay: Sequence[torch.Tensor], rows: torch.Tensor, n_seeds: int) -> list[torch.Tensor]:
+    """Mini-batches (S, B, ...) of each replay field: ``replay`` = flattened buffers
+    (S * capacity, ...), ``rows`` (S * B,) = seed * capacity + index."""
+    return [t.index_select(0, rows).view(n_seeds, -1, *t.shape[1:]) for t in replay]
+
+
 def critic_grads(
     actor_target: list[torch.Tensor],
     qf: list[torch.Tensor],
     qf_target: list[torch.Tensor],
-    obs: torch.Tensor,
-    actions: torch.Tensor,
-    rewards: torch.Tensor,
-    next_obs: torch.Tensor,
-    terminated: torch.Tensor,
+    replay: list[torch.Tensor],
+    rows: torch.Tensor,
     standard_normal: torch.Tensor | None,
     *,
+    n_seeds: int,
     actor_linear: bool,
     n_critics: int,
     gamma: float,
@@ -286,11 +291,14 @@ def critic_grads(
     noise_clip: float,
     lowp: bool,
 ) -> tuple[list[torch.Tensor], torch.Tensor, torch.Tensor]:
-    """Eq. 15-20 for S seeds, a pure function: (gradients of ``qf`` (flat), critic loss (S,),
-    mean Q_1 (S,)). Batches (S, B, ...); ``standard_normal`` (S, B, a) or None (no smoothing).
-    The TD target is float32 whatever ``lowp`` (its products' outputs are float32)."""
-    n_seeds, batch = obs.shape[0], obs.shape[1]
+    """Eq. 15-20 for S seeds, a pure function: (gradients of ``qf`` (flat), stats (2, S): each
+    seed's critic loss and mean Q_1, the batch's observations (S, B, d) for the actor step).
+    The batch is gathered here (:func:`gather`: inside the compiled graph when compiled);
+    ``standard_normal`` (S, B, a) or None (no smoothing). The TD target is float32 whatever
+    ``lowp`` (its products' outputs are float32)."""
     with torch.no_grad():
+        obs, actions, rewards, next_obs, terminated = gather(replay, rows, n_seeds)
+        batch = obs.shape[1]
         next_a = torch.tanh(mlp_forward(next_obs, as_layers(actor_target, actor_linear), lowp)[0])
         if standard_normal is not None:
             noise = (standard_normal * policy_noise).clamp(-noise_clip, noise_clip)
@@ -306,7 +314,7 @@ def critic_grads(
         qf_loss = td.square().mean(dim=-1).sum(dim=-1)  # (S,): each seed's own loss
         mean_q = q.view(n_seeds, n_critics, batch)[:, 0].mean(dim=-1)
         grads, _ = mlp_backward((2.0 / batch) * td.reshape(-1, batch, 1), saved, q_layers)
-    return as_flat(grads, False), qf_loss, mean_q
+    return as_flat(grads, False), torch.stack([qf_loss, mean_q]), obs
 
 
 def actor_grads(
@@ -342,13 +350,11 @@ def td3_step(
     qf_target: list[torch.Tensor],
     actor_adam: AdamState,
     qf_adam: AdamState,
-    obs: torch.Tensor,
-    actions: torch.Tensor,
-    rewards: torch.Tensor,
-    next_obs: torch.Tensor,
-    terminated: torch.Tensor,
+    replay: list[torch.Tensor],
+    rows: torch.Tensor,
     standard_normal: torch.Tensor | None,
     *,
+    n_seeds: int,
     do_actor: bool,
     actor_linear: bool,
     n_critics: int,
@@ -363,7 +369,8 @@ def td3_step(
     compile_grads: bool = False,
     cpp_wrapper: bool = False,
 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """One TD3 update in place (the maths of ``TD3.update``, eq. 15-23) for S seeds at once:
+    """One TD3 update in place (the maths of ``TD3.update``, eq. 15-23) for S seeds at once on
+    the mini-batch at ``rows`` of the flattened ``replay`` buffers (:func:`gather`):
     :func:`critic_grads`, Adam; with ``do_actor`` :func:`actor_grads` on the updated critic,
     Adam, soft target updates. ``actor`` and ``qf`` are flat parameter lists (see
     :func:`as_layers`), critics grouped seed-major (S * n_critics); the gradients are those of
@@ -373,24 +380,23 @@ def td3_step(
     each seed's (critic loss, actor loss, mean Q_1), each (S,) (actor loss 0 without
     ``do_actor``)."""
     shared: dict[str, Any] = dict(actor_linear=actor_linear, n_critics=n_critics, lowp=lowp)
-    critic_static: dict[str, Any] = dict(**shared, gamma=gamma, policy_noise=policy_noise,
-                                         noise_clip=noise_clip)
+    critic_static: dict[str, Any] = dict(**shared, n_seeds=n_seeds, gamma=gamma,
+                                         policy_noise=policy_noise, noise_clip=noise_clip)
     cg: Callable[..., Any] = (compiled(critic_grads, cpp_wrapper, **critic_static) if compile_grads
                               else functools.partial(critic_grads, **critic_static))
     with torch.no_grad():
-        q_grads, qf_loss, mean_q = cg(actor_target, qf, qf_target, obs, actions, rewards,
-                                      next_obs, terminated, standard_normal)
+        q_grads, q_stats, obs = cg(actor_target, qf, qf_target, replay, rows, standard_normal)
         adam_(qf, q_grads, *qf_adam, lr=critic_lr, fused=fused_adam)
-        actor_loss = torch.zeros(obs.shape[0])
-        if do_actor:
-            ag: Callable[..., Any] = (compiled(actor_grads, cpp_wrapper, **shared) if compile_grads
-                                      else functools.partial(actor_grads, **shared))
-            a_grads, actor_loss = ag(actor, qf, obs)
-            adam_(actor, a_grads, *actor_adam, lr=actor_lr, fused=fused_adam)
-            # eq. 22-23
-            lerp_(actor_target, actor, tau)
-            lerp_(qf_target, qf, tau)
-    return qf_loss, actor_loss, mean_q
+        if not do_actor:
+            return q_stats[0], torch.zeros(n_seeds), q_stats[1]
+        ag: Callable[..., Any] = (compiled(actor_grads, cpp_wrapper, **shared) if compile_grads
+                                  else functools.partial(actor_grads, **shared))
+        a_grads, actor_loss = ag(actor, qf, obs)
+        adam_(actor, a_grads, *actor_adam, lr=actor_lr, fused=fused_adam)
+        # eq. 22-23
+        lerp_(actor_target, actor, tau)
+        lerp_(qf_target, qf, tau)
+    return q_stats[0], actor_loss, q_stats[1]
 
 
 def td3_steps(
@@ -415,18 +421,14 @@ def td3_steps(
     flat = [t.reshape(n_seeds * capacity, *t.shape[2:]) for t in replay]  # views
     # row of (seed s, index i) in the flattened buffers: s * capacity + i, one gather per field
     rows = indices + (torch.arange(n_seeds) * capacity)[None, :, None]
-    total = torch.zeros(3, n_seeds)
+    stats = []
     for i, do_actor in enumerate(pattern):
-        r = rows[i].reshape(-1)
-        obs, act, rew, nxt, term = (
-            t.index_select(0, r).view(n_seeds, -1, *t.shape[1:]) for t in flat)
         noise = None if standard_normal is None else standard_normal[i]
-        stats = td3_step(
+        stats.append(torch.stack(td3_step(
             actor, actor_target, qf, qf_target, actor_adam, qf_adam,
-            obs, act, rew, nxt, term, noise, do_actor=do_actor, **settings,
-        )
-        total = total + torch.stack(stats)
-    return total
+            flat, rows[i].reshape(-1), noise, n_seeds=n_seeds, do_actor=do_actor, **settings,
+        )))
+    return stats[0] if len(stats) == 1 else torch.stack(stats).sum(dim=0)
 
 
 def bc_step(
