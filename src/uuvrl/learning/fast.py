@@ -17,9 +17,13 @@ explicit tensor products:
   operands are rounded to bf16, products accumulate in float32 inside oneDNN, and everything
   else (first and last layers, targets, losses, gradient sums, Adam, master weights) stays
   float32;
-- :func:`compiled` wraps the two pure gradient functions (:func:`critic_grads`,
-  :func:`actor_grads`) in ``torch.compile`` (inductor's C++ backend), cached per process by
-  their static settings; Adam and the soft update stay eager.
+- :func:`compiled` wraps the two gradient functions (:func:`critic_grads`, which also gathers
+  the mini-batch, and :func:`actor_grads`) in ``torch.compile`` (inductor's C++ backend and,
+  by default, its C++ wrapper), cached per process by their static settings. Inside them also
+  run the small in-place updates that are a loop of ops per parameter when eager: Adam's step
+  counts and the critics' soft target update. Adam itself (torch's fused kernel, which
+  inductor cannot take) and the actor's soft update (it follows the actor's Adam step) stay
+  eager.
 
 ``tests/test_fast_path.py`` checks that one fast update equals one reference update on a fixed
 batch (float32 to 1e-5; bf16 to a looser tolerance, with float32 targets and accumulators).
@@ -176,12 +180,15 @@ def adam_(
     fused: bool,
     betas: tuple[float, float] = (0.9, 0.999),
     eps: float = 1e-8,
+    count: bool = True,
 ) -> None:
     """torch's Adam (no weight decay, no amsgrad) in place, with the optimiser's state tensors;
-    increments ``steps`` (0-d float32 counts). ``fused``: torch's one-pass fused kernel, else
+    increments ``steps`` (0-d float32 counts) first, unless ``count=False`` (the caller already
+    did: :func:`count_` inside a compiled graph). ``fused``: torch's one-pass fused kernel, else
     the same formula op by op."""
     beta1, beta2 = betas
-    torch._foreach_add_(list(steps), 1.0)
+    if count:
+        torch._foreach_add_(list(steps), 1.0)
     if fused:
         torch._fused_adam_(
             list(params), list(grads), list(exp_avgs), list(exp_avg_sqs), [], list(steps),
@@ -198,6 +205,13 @@ def adam_(
         v.mul_(beta2).addcmul_(g, g, value=1.0 - beta2)
         denom = (v.sqrt() / bias_correction2_sqrt).add_(eps)
         p.sub_(step_size * m / denom)
+
+
+def count_(steps: Sequence[torch.Tensor]) -> None:
+    """Adam's step counts + 1, in place. Inside a compiled graph this is one fused kernel; on
+    CPU ``torch._foreach_add_`` is a loop of one small op per parameter."""
+    for t in steps:
+        t.add_(1.0)
 
 
 def adam_state(optimizer: torch.optim.Optimizer, params: Sequence[torch.Tensor]) -> tuple[
@@ -282,6 +296,7 @@ def critic_grads(
     replay: list[torch.Tensor],
     rows: torch.Tensor,
     standard_normal: torch.Tensor | None,
+    qf_steps: list[torch.Tensor],
     *,
     n_seeds: int,
     actor_linear: bool,
@@ -291,12 +306,15 @@ def critic_grads(
     noise_clip: float,
     lowp: bool,
 ) -> tuple[list[torch.Tensor], torch.Tensor, torch.Tensor]:
-    """Eq. 15-20 for S seeds, a pure function: (gradients of ``qf`` (flat), stats (2, S): each
-    seed's critic loss and mean Q_1, the batch's observations (S, B, d) for the actor step).
-    The batch is gathered here (:func:`gather`: inside the compiled graph when compiled);
+    """Eq. 15-20 for S seeds: (gradients of ``qf`` (flat), stats (2, S): each seed's critic
+    loss and mean Q_1, the batch's observations (S, B, d) for the actor step). Pure but for
+    one side effect: the critics' Adam step counts ``qf_steps`` + 1 (:func:`count_`, for the
+    Adam step that follows). The batch is gathered here (:func:`gather`: inside the compiled
+    graph when compiled);
     ``standard_normal`` (S, B, a) or None (no smoothing). The TD target is float32 whatever
     ``lowp`` (its products' outputs are float32)."""
     with torch.no_grad():
+        count_(qf_steps)
         obs, actions, rewards, next_obs, terminated = gather(replay, rows, n_seeds)
         batch = obs.shape[1]
         next_a = torch.tanh(mlp_forward(next_obs, as_layers(actor_target, actor_linear), lowp)[0])
@@ -321,15 +339,24 @@ def actor_grads(
     actor: list[torch.Tensor],
     qf: list[torch.Tensor],
     obs: torch.Tensor,
+    actor_steps: list[torch.Tensor],
+    qf_target: list[torch.Tensor],
     *,
     actor_linear: bool,
     n_critics: int,
     lowp: bool,
+    tau: float,
 ) -> tuple[list[torch.Tensor], torch.Tensor]:
-    """Eq. 21 for S seeds, a pure function: (gradients of ``actor`` (flat) of
-    ``-mean_B Q_1(s, pi(s))``, that loss (S,)). The critic's weights get no gradient."""
+    """Eq. 21 for S seeds: (gradients of ``actor`` (flat) of ``-mean_B Q_1(s, pi(s))``, that
+    loss (S,)). The critic's weights get no gradient. Side effects, in place: the actor's Adam
+    step counts + 1 (:func:`count_`), and the critics' soft target update (eq. 23; ``qf`` is
+    final for this update here, so it equals doing it after the actor's Adam step, and inside
+    the compiled graph it is one fused kernel instead of a loop of ops)."""
     batch = obs.shape[1]
     with torch.no_grad():
+        count_(actor_steps)
+        for t, o in zip(qf_target, qf):
+            t.lerp_(o, tau)
         a_layers = as_layers(actor, actor_linear)
         pre, a_saved = mlp_forward(obs, a_layers, lowp)
         a = torch.tanh(pre)
@@ -382,20 +409,20 @@ def td3_step(
     shared: dict[str, Any] = dict(actor_linear=actor_linear, n_critics=n_critics, lowp=lowp)
     critic_static: dict[str, Any] = dict(**shared, n_seeds=n_seeds, gamma=gamma,
                                          policy_noise=policy_noise, noise_clip=noise_clip)
+    actor_static: dict[str, Any] = dict(**shared, tau=tau)
     cg: Callable[..., Any] = (compiled(critic_grads, cpp_wrapper, **critic_static) if compile_grads
                               else functools.partial(critic_grads, **critic_static))
     with torch.no_grad():
-        q_grads, q_stats, obs = cg(actor_target, qf, qf_target, replay, rows, standard_normal)
-        adam_(qf, q_grads, *qf_adam, lr=critic_lr, fused=fused_adam)
+        q_grads, q_stats, obs = cg(actor_target, qf, qf_target, replay, rows, standard_normal,
+                                   qf_adam[2])
+        adam_(qf, q_grads, *qf_adam, lr=critic_lr, fused=fused_adam, count=False)
         if not do_actor:
             return q_stats[0], torch.zeros(n_seeds), q_stats[1]
-        ag: Callable[..., Any] = (compiled(actor_grads, cpp_wrapper, **shared) if compile_grads
-                                  else functools.partial(actor_grads, **shared))
-        a_grads, actor_loss = ag(actor, qf, obs)
-        adam_(actor, a_grads, *actor_adam, lr=actor_lr, fused=fused_adam)
-        # eq. 22-23
-        lerp_(actor_target, actor, tau)
-        lerp_(qf_target, qf, tau)
+        ag: Callable[..., Any] = (compiled(actor_grads, cpp_wrapper, **actor_static)
+                                  if compile_grads else functools.partial(actor_grads, **actor_static))
+        a_grads, actor_loss = ag(actor, qf, obs, actor_adam[2], qf_target)  # + eq. 23
+        adam_(actor, a_grads, *actor_adam, lr=actor_lr, fused=fused_adam, count=False)
+        lerp_(actor_target, actor, tau)  # eq. 22
     return q_stats[0], actor_loss, q_stats[1]
 
 
