@@ -236,6 +236,28 @@ def test_replay_fifo_at_capacity() -> None:
     assert idx.min() >= 0 and idx.max() <= 4
 
 
+def test_replay_single_transitions_equal_the_batched_add_and_follow_rebound_storage() -> None:
+    """One transition at a time (numpy stores) == the same rows added as a batch (torch)."""
+    rng = np.random.default_rng(0)
+    n, cap = 9, 7  # wraps around
+    obs, act, nxt = rng.normal(size=(n, 3)), rng.normal(size=(n, 2)), rng.normal(size=(n, 3))
+    rew, term = rng.normal(size=n), rng.random(n) < 0.5
+    one, batch = ReplayBuffer(cap, 3, 2), ReplayBuffer(cap, 3, 2)
+    for i in range(n):  # float64 inputs, a Python float reward and a bool flag, as the trainer
+        one.add(obs[i], act[i], float(rew[i]), nxt[i], bool(term[i]))
+    batch.add(obs[:cap], act[:cap], rew[:cap], nxt[:cap], term[:cap])
+    batch.add(obs[cap:], act[cap:], rew[cap:], nxt[cap:], term[cap:])
+    for name in ReplayBuffer.FIELDS:
+        assert torch.equal(getattr(one, name), getattr(batch, name)), name
+    assert (one.ptr, one.size) == (batch.ptr, batch.size) == (n % cap, cap)
+    storage = torch.zeros(cap, 3)
+    one.obs = storage  # rebinding a field (as seeds.SeedBatchAgent does) moves the writes there
+    one.add(obs[0], act[0], 0.0, nxt[0], False)
+    assert torch.equal(storage[n % cap], torch.as_tensor(obs[0], dtype=torch.float32))
+    with pytest.raises(ValueError, match="reshape"):
+        one.add(obs[0][:2], act[0], 0.0, nxt[0], False)
+
+
 def test_replay_sampling_is_seeded_and_partial_fill_bounded() -> None:
     a, b = ReplayBuffer(100, 1, 1, seed=7), ReplayBuffer(100, 1, 1, seed=7)
     for rb in (a, b):

@@ -370,19 +370,19 @@ def actor_grads(
     return as_flat(grads, actor_linear), -q1.mean(dim=(1, 2))
 
 
-def td3_step(
+def td3_steps(
     actor: list[torch.Tensor],
     actor_target: list[torch.Tensor],
     qf: list[torch.Tensor],
     qf_target: list[torch.Tensor],
     actor_adam: AdamState,
     qf_adam: AdamState,
-    replay: list[torch.Tensor],
-    rows: torch.Tensor,
-    standard_normal: torch.Tensor | None,
+    replay: Sequence[torch.Tensor],
+    rows: Sequence[torch.Tensor],
+    standard_normal: Sequence[torch.Tensor] | None,
     *,
+    pattern: tuple[bool, ...],
     n_seeds: int,
-    do_actor: bool,
     actor_linear: bool,
     n_critics: int,
     gamma: float,
@@ -395,67 +395,46 @@ def td3_step(
     fused_adam: bool,
     compile_grads: bool = False,
     cpp_wrapper: bool = False,
-) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """One TD3 update in place (the maths of ``TD3.update``, eq. 15-23) for S seeds at once on
-    the mini-batch at ``rows`` of the flattened ``replay`` buffers (:func:`gather`):
-    :func:`critic_grads`, Adam; with ``do_actor`` :func:`actor_grads` on the updated critic,
-    Adam, soft target updates. ``actor`` and ``qf`` are flat parameter lists (see
-    :func:`as_layers`), critics grouped seed-major (S * n_critics); the gradients are those of
-    the sum of the seeds' losses, so each seed's parameters get exactly their own gradient.
-    ``compile_grads``: the two gradient functions run compiled (:func:`compiled`, with
-    ``cpp_wrapper``). Returns
-    each seed's (critic loss, actor loss, mean Q_1), each (S,) (actor loss 0 without
-    ``do_actor``)."""
+) -> tuple[torch.Tensor, torch.Tensor | None]:
+    """``len(pattern)`` TD3 updates in place (the maths of ``TD3.update``, eq. 15-23) for S
+    seeds at once, sampling inside. Update ``i`` trains on the mini-batch at ``rows[i]``
+    (S * B,) of the flattened ``replay`` buffers (obs, actions, rewards, next_obs, terminated),
+    each (S * capacity, ...) with seed s's rows at s * capacity + index (:func:`gather`), with
+    target-smoothing draws ``standard_normal[i]`` (S, B, a) (None: no smoothing): the critics'
+    step (:func:`critic_grads`, Adam), and where ``pattern[i]`` the actor's on the updated
+    critic (:func:`actor_grads`, Adam) and the soft target updates.
+
+    ``actor`` and ``qf`` are flat parameter lists (see :func:`as_layers`), critics grouped
+    seed-major (S * n_critics); the gradients are those of the sum of the seeds' losses, so
+    each seed's parameters get exactly their own gradient. ``compile_grads``: the two gradient
+    functions run compiled (:func:`compiled`, with ``cpp_wrapper``). Returns the statistics
+    summed over the updates: (critic loss, mean Q_1) as (2, S), and the actor loss (S,) or None
+    when no update trained the actor."""
     shared: dict[str, Any] = dict(actor_linear=actor_linear, n_critics=n_critics, lowp=lowp)
     critic_static: dict[str, Any] = dict(**shared, n_seeds=n_seeds, gamma=gamma,
                                          policy_noise=policy_noise, noise_clip=noise_clip)
     actor_static: dict[str, Any] = dict(**shared, tau=tau)
     cg: Callable[..., Any] = (compiled(critic_grads, cpp_wrapper, **critic_static) if compile_grads
                               else functools.partial(critic_grads, **critic_static))
+    ag: Callable[..., Any] = (compiled(actor_grads, cpp_wrapper, **actor_static) if compile_grads
+                              else functools.partial(actor_grads, **actor_static))
+    replay = list(replay)
+    q_total: torch.Tensor | None = None
+    a_total: torch.Tensor | None = None
     with torch.no_grad():
-        q_grads, q_stats, obs = cg(actor_target, qf, qf_target, replay, rows, standard_normal,
-                                   qf_adam[2])
-        adam_(qf, q_grads, *qf_adam, lr=critic_lr, fused=fused_adam, count=False)
-        if not do_actor:
-            return q_stats[0], torch.zeros(n_seeds), q_stats[1]
-        ag: Callable[..., Any] = (compiled(actor_grads, cpp_wrapper, **actor_static)
-                                  if compile_grads else functools.partial(actor_grads, **actor_static))
-        a_grads, actor_loss = ag(actor, qf, obs, actor_adam[2], qf_target)  # + eq. 23
-        adam_(actor, a_grads, *actor_adam, lr=actor_lr, fused=fused_adam, count=False)
-        lerp_(actor_target, actor, tau)  # eq. 22
-    return q_stats[0], actor_loss, q_stats[1]
-
-
-def td3_steps(
-    actor: list[torch.Tensor],
-    actor_target: list[torch.Tensor],
-    qf: list[torch.Tensor],
-    qf_target: list[torch.Tensor],
-    actor_adam: AdamState,
-    qf_adam: AdamState,
-    replay: tuple[torch.Tensor, ...],
-    indices: torch.Tensor,
-    standard_normal: torch.Tensor | None,
-    *,
-    pattern: tuple[bool, ...],
-    **settings: Any,
-) -> torch.Tensor:
-    """``len(pattern)`` updates in one call, sampling inside: ``replay`` = (obs, actions,
-    rewards, next_obs, terminated) buffers (S, capacity, ...), ``indices`` (k, S, B),
-    ``standard_normal`` (k, S, B, a) or None; ``pattern[i]``: update i also trains the actor.
-    Returns the statistics summed over the updates (3, S): critic loss, actor loss, mean Q_1."""
-    n_seeds, capacity = replay[0].shape[:2]
-    flat = [t.reshape(n_seeds * capacity, *t.shape[2:]) for t in replay]  # views
-    # row of (seed s, index i) in the flattened buffers: s * capacity + i, one gather per field
-    rows = indices + (torch.arange(n_seeds) * capacity)[None, :, None]
-    stats = []
-    for i, do_actor in enumerate(pattern):
-        noise = None if standard_normal is None else standard_normal[i]
-        stats.append(torch.stack(td3_step(
-            actor, actor_target, qf, qf_target, actor_adam, qf_adam,
-            flat, rows[i].reshape(-1), noise, n_seeds=n_seeds, do_actor=do_actor, **settings,
-        )))
-    return stats[0] if len(stats) == 1 else torch.stack(stats).sum(dim=0)
+        for i, do_actor in enumerate(pattern):
+            noise = None if standard_normal is None else standard_normal[i]
+            q_grads, q_stats, obs = cg(actor_target, qf, qf_target, replay, rows[i], noise,
+                                       qf_adam[2])
+            adam_(qf, q_grads, *qf_adam, lr=critic_lr, fused=fused_adam, count=False)
+            q_total = q_stats if q_total is None else q_total + q_stats
+            if do_actor:
+                a_grads, actor_loss = ag(actor, qf, obs, actor_adam[2], qf_target)  # + eq. 23
+                adam_(actor, a_grads, *actor_adam, lr=actor_lr, fused=fused_adam, count=False)
+                lerp_(actor_target, actor, tau)  # eq. 22
+                a_total = actor_loss if a_total is None else a_total + actor_loss
+    assert q_total is not None, "pattern must hold at least one update"
+    return q_total, a_total
 
 
 def bc_step(

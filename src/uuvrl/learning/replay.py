@@ -50,6 +50,11 @@ class ReplayBuffer:
         self.size = 0
         """Number of transitions held (<= capacity)."""
         self.generator = torch.Generator().manual_seed(int(seed))
+        self._rows = self._views()
+        """numpy views of the buffers (same memory), for :meth:`add` of one transition."""
+
+    def _views(self) -> tuple[np.ndarray, ...]:
+        return tuple(getattr(self, name).numpy() for name in self.FIELDS)
 
     def __len__(self) -> int:
         return self.size
@@ -63,7 +68,22 @@ class ReplayBuffer:
         terminated: Data,
     ) -> None:
         """Append n transitions: obs (n, obs_dim), actions (n, act_dim), rewards (n,), next_obs,
-        terminated (n,) bool/0-1; the oldest are overwritten when full."""
+        terminated (n,) bool/0-1; the oldest are overwritten when full. One transition (a 1-D
+        ``obs``, the training loop's case) is written through numpy views: five stores instead
+        of fifteen torch ops, the same float32 values."""
+        if np.ndim(obs) == 1 and not isinstance(obs, torch.Tensor):
+            i = self.ptr
+            if self._rows[0].ctypes.data != self.obs.data_ptr():  # the buffers were rebound
+                self._rows = self._views()
+            o1, a1, r1, n1, t1 = self._rows
+            o1[i] = np.reshape(obs, self.obs_dim)
+            a1[i] = np.reshape(actions, self.act_dim)
+            r1[i] = rewards
+            n1[i] = np.reshape(next_obs, self.obs_dim)
+            t1[i] = terminated
+            self.ptr = (i + 1) % self.capacity
+            self.size = min(self.size + 1, self.capacity)
+            return
         o = torch.as_tensor(obs, dtype=torch.float32).reshape(-1, self.obs_dim)
         n = o.shape[0]
         if n > self.capacity:

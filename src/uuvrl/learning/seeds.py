@@ -76,6 +76,9 @@ class SeedBatchAgent:
         self.storage = (torch.zeros(self.n_seeds, cap, obs_dim), torch.zeros(self.n_seeds, cap, act_dim),
                         torch.zeros(self.n_seeds, cap), torch.zeros(self.n_seeds, cap, obs_dim),
                         torch.zeros(self.n_seeds, cap))
+        self._flat_storage = [t.flatten(0, 1) for t in self.storage]
+        """The buffers as (S * capacity, ...) views: what ``fast.td3_steps`` gathers from."""
+        self._row_offsets = (torch.arange(self.n_seeds) * cap)[None, :, None]
         self.replays: list[ReplayBuffer] = []
         for s in range(self.n_seeds):
             rb = ReplayBuffer(cap, obs_dim, act_dim, rs[s])
@@ -183,16 +186,21 @@ class SeedBatchAgent:
         pattern = tuple(not critic_only and (self.n_critic_updates + i + 1) % cfg.policy_delay == 0
                         for i in range(n_updates))
         settings: dict[str, Any] = dict(
-            pattern=pattern, actor_linear=False, n_critics=self.n_critics, gamma=cfg.gamma,
+            pattern=pattern, n_seeds=self.n_seeds, actor_linear=False, n_critics=self.n_critics,
+            gamma=cfg.gamma,
             policy_noise=cfg.policy_noise, noise_clip=cfg.noise_clip, tau=cfg.tau,
             actor_lr=cfg.actor_lr, critic_lr=cfg.critic_lr, lowp=self.lowp,
             fused_adam=cfg.fused_adam, compile_grads=bool(cfg.compile),
             cpp_wrapper=cfg.compile_cpp_wrapper,
         )
-        args = (self.actor, self.actor_target, self.qf, self.qf_target, self.actor_adam,
-                self.qf_adam, self.storage, idx, noise)
-        total = fast.td3_steps(*args, **settings)
-        self._stats += total
+        # row of (seed s, index i) in the flattened buffers: s * capacity + i
+        rows = list((idx + self._row_offsets).flatten(1))
+        q_sum, a_sum = fast.td3_steps(
+            self.actor, self.actor_target, self.qf, self.qf_target, self.actor_adam, self.qf_adam,
+            self._flat_storage, rows, None if noise is None else list(noise), **settings)
+        self._stats[0::2] += q_sum  # rows: critic loss, actor loss, mean Q_1
+        if a_sum is not None:
+            self._stats[1] += a_sum
         self._n_stats[0] += n_updates
         self._n_stats[1] += sum(pattern)
         self.n_critic_updates += 0 if critic_only else n_updates

@@ -23,6 +23,7 @@ import copy
 from typing import Any
 
 import torch
+import torch.nn.functional as F
 
 from uuvrl.learning import fast
 from uuvrl.learning.config import AlgoConfig
@@ -79,8 +80,14 @@ class TD3:
     @torch.no_grad()
     def act(self, obs: torch.Tensor, explore: bool) -> torch.Tensor:
         """Actions (N, act_dim) in [-1, 1] for obs (N, obs_dim); with ``explore`` add
-        N(0, exploration_noise^2) and clip (eq. 12)."""
-        a = self.actor(obs)
+        N(0, exploration_noise^2) and clip (eq. 12). The actor's layers are applied as the
+        module applies them (``F.linear``, ReLU, tanh), without its per-module call overhead:
+        this runs once per env step."""
+        ps = self._actor_params
+        x = obs
+        for i in range(0, len(ps) - 2, 2):
+            x = F.relu(F.linear(x, ps[i], ps[i + 1]))
+        a = torch.tanh(F.linear(x, ps[-2], ps[-1]))
         if explore and self.cfg.exploration_noise > 0:
             a = (a + torch.randn(a.shape, generator=self.generator) * self.cfg.exploration_noise)
             a = a.clamp_(-1.0, 1.0)
@@ -180,31 +187,27 @@ class TD3:
         idx, noise = [], []
         for _ in range(n_updates):
             idx.append(replay.sample_indices(cfg.batch_size))
-            if cfg.target_smoothing:
-                noise.append(torch.randn((cfg.batch_size, self.act_dim), generator=self.generator))
+            if cfg.target_smoothing:  # (1, B, a): the same draws as (B, a)
+                noise.append(torch.randn((1, cfg.batch_size, self.act_dim), generator=self.generator))
         pattern = tuple(not critic_only and (self.n_critic_updates + i + 1) % cfg.policy_delay == 0
                         for i in range(n_updates))
         actor, actor_target, qf, qf_target, actor_adam, qf_adam = self._fast_state()
         settings: dict[str, Any] = dict(
-            pattern=pattern, actor_linear=True, n_critics=self.qf.n_critics, gamma=cfg.gamma,
+            pattern=pattern, n_seeds=1, actor_linear=True, n_critics=self.qf.n_critics,
+            gamma=cfg.gamma,
             policy_noise=cfg.policy_noise, noise_clip=cfg.noise_clip, tau=cfg.tau,
             actor_lr=cfg.actor_lr, critic_lr=cfg.critic_lr, lowp=self.lowp,
             fused_adam=cfg.fused_adam, compile_grads=bool(cfg.compile),
             cpp_wrapper=cfg.compile_cpp_wrapper,
         )
-        buffers = tuple(t.unsqueeze(0) for t in
-                        (replay.obs, replay.actions, replay.rewards, replay.next_obs, replay.terminated))
-        args = (
-            actor, actor_target, qf, qf_target,
-            actor_adam, qf_adam,
-            buffers, torch.stack(idx)[:, None],
-            torch.stack(noise)[:, None] if noise else None,
-        )
-        total = fast.td3_steps(*args, **settings)
+        # one seed: the buffers (capacity, ...) are already the flattened layout, rows = indices
+        buffers = (replay.obs, replay.actions, replay.rewards, replay.next_obs, replay.terminated)
+        q_sum, a_sum = fast.td3_steps(actor, actor_target, qf, qf_target, actor_adam, qf_adam,
+                                      buffers, idx, noise or None, **settings)
         n_actor = sum(pattern)
-        self._stats[0] += total[0, 0]
-        self._stats[1] += total[1, 0]
-        self._stats[2] += total[2, 0]
+        self._fast_q += q_sum
+        if a_sum is not None:
+            self._fast_a += a_sum
         self._n_stats[0] += n_updates
         self._n_stats[1] += n_actor
         self.n_critic_updates += 0 if critic_only else n_updates
@@ -213,16 +216,22 @@ class TD3:
     # ---- logging -------------------------------------------------------------------------
     def _reset_stats(self) -> None:
         self._stats = [torch.zeros(()), torch.zeros(()), torch.zeros(())]
+        """Sums from :meth:`update`: critic loss, actor loss, mean Q_1."""
+        self._fast_q = torch.zeros(2, 1)
+        """Sums from :meth:`train_fast`: critic loss and mean Q_1 (one add per call)."""
+        self._fast_a = torch.zeros(1)
+        """Sum of the actor losses from :meth:`train_fast`."""
         self._n_stats = [0, 0]
 
     def pop_stats(self) -> dict[str, float]:
         """Mean critic loss, actor loss and Q_1 since the last call (NaN where none); resets."""
         nc, na = self._n_stats
-        vals = torch.stack(self._stats).tolist()  # the one host sync
+        c, a, q, fc, fq, fa = torch.cat(  # the one host sync
+            [torch.stack(self._stats), self._fast_q.view(2), self._fast_a]).tolist()
         out = {
-            "critic_loss": vals[0] / nc if nc else float("nan"),
-            "actor_loss": vals[1] / na if na else float("nan"),
-            "mean_q": vals[2] / nc if nc else float("nan"),
+            "critic_loss": (c + fc) / nc if nc else float("nan"),
+            "actor_loss": (a + fa) / na if na else float("nan"),
+            "mean_q": (q + fq) / nc if nc else float("nan"),
         }
         self._reset_stats()
         return out
