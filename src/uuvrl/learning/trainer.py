@@ -108,9 +108,15 @@ def append_csv(path: Path, rec: EpisodeRecord) -> None:
 
 
 def set_process_threads(cfg: Config) -> None:
-    """Thread counts and denormal flushing of this process (``train.*``; see docs/speed.md)."""
+    """Thread counts and denormal flushing of this process (``train.*``; see docs/speed.md).
+
+    With ``sim_threads`` 1 Numba is left alone: the training env steps one vehicle with the
+    serial kernel, and ``numba.set_num_threads`` would start Numba's OpenMP pool, whose idle
+    workers compete with torch. Otherwise Numba's count is set first: it resets the OpenMP
+    thread count that torch reads (set after it, torch ran on every core)."""
+    if cfg.train.sim_threads != 1:
+        numba.set_num_threads(min(cfg.train.sim_threads, numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
     torch.set_num_threads(cfg.train.torch_threads)
-    numba.set_num_threads(min(cfg.train.sim_threads, numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
     torch.set_flush_denormal(cfg.train.flush_denormal)
 
 
