@@ -265,3 +265,30 @@ def test_short_td3_run_improves_the_evaluation_return(tmp_path: Path) -> None:
     trainer.run()
     after = evaluate_actor(trainer.agent.actor, cfg, episodes=3, scenario="random")
     assert after > before + 0.25 * abs(before)
+
+
+def test_process_threads_keep_numba_idle_and_torch_at_its_setting() -> None:
+    """In a fresh process whose torch thread pool already runs: one torch thread after
+    set_process_threads (Numba's set_num_threads used to reset it to every core), Numba's pool
+    not started (the training env steps with the serial kernel), and a warning for several
+    torch threads under OMP_WAIT_POLICY=PASSIVE."""
+    import subprocess
+    import sys
+
+    code = (
+        "import warnings, torch, uuvrl\n"
+        "from numba.np.ufunc import parallel\n"
+        "from uuvrl.learning.config import config_from_dict\n"
+        "from uuvrl.learning.trainer import set_process_threads\n"
+        "torch.get_num_threads()\n"  # starts torch's pool first
+        "with warnings.catch_warnings(record=True) as w:\n"
+        "    warnings.simplefilter('always')\n"
+        "    set_process_threads(config_from_dict({'train': {'torch_threads': 1}}))\n"
+        "    one = torch.get_num_threads(), parallel._is_initialized, len(w)\n"
+        "    set_process_threads(config_from_dict({'train': {'torch_threads': 2}}))\n"
+        "print(one, torch.get_num_threads(), [str(x.message)[:50] for x in w])\n"
+    )
+    env = {k: v for k, v in __import__("os").environ.items() if k != "OMP_WAIT_POLICY"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                         check=True).stdout.strip()
+    assert out.startswith("(1, False, 0) 2 ['train.torch_threads=2 with OMP_WAIT_POLICY=PASSIVE']"), out

@@ -19,8 +19,10 @@ from __future__ import annotations
 import csv
 import dataclasses
 import math
+import os
 import random
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -117,6 +119,14 @@ def set_process_threads(cfg: Config) -> None:
     if cfg.train.sim_threads != 1:
         numba.set_num_threads(min(cfg.train.sim_threads, numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
     torch.set_num_threads(cfg.train.torch_threads)
+    if cfg.train.torch_threads > 1 and os.environ.get("OMP_WAIT_POLICY", "").upper() == "PASSIVE":
+        warnings.warn(
+            f"train.torch_threads={cfg.train.torch_threads} with OMP_WAIT_POLICY=PASSIVE (set by "
+            "`import uuvrl` unless you set it): torch's OpenMP workers sleep between the "
+            "update's small kernels, and two threads ran the update 3-5x slower than one "
+            "(docs/speed.md). For a lone run on an idle machine start Python with "
+            "OMP_WAIT_POLICY=ACTIVE; otherwise keep train.torch_threads=1.",
+            RuntimeWarning, stacklevel=2)
     torch.set_flush_denormal(cfg.train.flush_denormal)
 
 
