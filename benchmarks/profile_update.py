@@ -6,6 +6,12 @@ per env step, compiled bf16 update), runs two 600-step episodes to warm up, then
 steps (600) for the time per update.
 
     python benchmarks/profile_update.py [--rows 30] [--kernel-profile]
+    python benchmarks/profile_update.py --updates 400 --kernel-profile --set algo.compile_cpp_wrapper=false
+
+``--updates N`` profiles N single updates back to back instead of an episode (no env steps in
+between), and lists each product shape's time per call (``aten::bmm`` grouped by shape) beside
+the same product timed alone on fresh tensors; with the Python wrapper the kernels show one by
+one (the C++ wrapper folds them into its call).
 """
 
 from __future__ import annotations
@@ -13,7 +19,9 @@ from __future__ import annotations
 import argparse
 import sys
 import tempfile
+import time
 from pathlib import Path
+from typing import Any
 
 from torch.profiler import ProfilerActivity, profile
 
@@ -28,7 +36,15 @@ def main() -> None:
                     help="config overrides of the profiled variant (default: compiled fast path)")
     ap.add_argument("--kernel-profile", action="store_true",
                     help="also time each of inductor's generated C++ kernels (rows graph_N_cpp_...)")
+    ap.add_argument("--layouts", action="store_true",
+                    help="only time the critic's bf16 weight-gradient product with a row-major "
+                         "and a column-major left operand (what fast.row_major is for)")
+    ap.add_argument("--updates", type=int, default=0,
+                    help="profile this many updates alone instead of an episode")
     args = ap.parse_args()
+    if args.layouts:
+        time_layouts()
+        return
     if args.kernel_profile:
         import torch._inductor.config as inductor_config
 
@@ -36,10 +52,68 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         ours = Ours(args.set, 1000, Path(tmp))
         print(f"warm-up: {ours.run(600):.0f} env steps/s, then {ours.run(600):.0f}")
-        with profile(activities=[ProfilerActivity.CPU]) as prof:
-            rate = ours.run(300)  # whole episodes: one 600-step episode
-        print(f"under the profiler: {rate:.0f} env steps/s")
+        if args.updates:
+            td3, replay = ours.trainer.agent.td3, ours.trainer.replay  # type: ignore[union-attr]
+            with profile(activities=[ProfilerActivity.CPU], record_shapes=True) as prof:
+                for _ in range(args.updates):
+                    td3.train(replay, 1)
+            total = sum(e.self_cpu_time_total for e in prof.key_averages())
+            print(f"self CPU time per update: {total / args.updates / 1e3:.3f} ms")
+        else:
+            with profile(activities=[ProfilerActivity.CPU]) as prof:
+                rate = ours.run(300)  # whole episodes: one 600-step episode
+            print(f"under the profiler: {rate:.0f} env steps/s")
         print(prof.key_averages().table(sort_by="self_cpu_time_total", row_limit=args.rows))
+        if args.updates:
+            print_products(prof, args.updates)
+
+
+def _per_call_us(f: Any, n: int = 400) -> float:
+    for _ in range(30):
+        f()
+    t0 = time.perf_counter()
+    for _ in range(n):
+        f()
+    return (time.perf_counter() - t0) / n * 1e6
+
+
+def time_layouts() -> None:
+    """dW = h^T g for the critics' 400x300 layer (twin critics, batch 100), bf16, one thread."""
+    import torch
+
+    torch.set_num_threads(1)
+    h = torch.randn(2, 100, 400).to(torch.bfloat16)
+    g = torch.randn(2, 100, 300).to(torch.bfloat16)
+    col = h.transpose(1, 2)  # (2, 400, 100) column-major: what inductor had passed
+    row = col.contiguous()
+    t_col = _per_call_us(lambda: torch.bmm(col, g))
+    t_row = _per_call_us(lambda: torch.bmm(row, g))
+    print(f"(2, 400, 100) x (2, 100, 300) bf16: column-major left operand {t_col:.1f} us, "
+          f"row-major {t_row:.1f} us ({t_col / t_row:.2f}x)")
+
+
+def print_products(prof: Any, n_updates: int) -> None:
+    """Each product shape: calls per update, us per call inside the update, us alone."""
+    import torch
+
+    print("products: calls/update, us/call in the update, us/call alone (fresh operands)")
+    for e in prof.key_averages(group_by_input_shape=True):
+        if e.key != "aten::bmm" or not e.input_shapes or len(e.input_shapes) < 2:
+            continue
+        a, b = e.input_shapes[0], e.input_shapes[1]
+        # hidden-to-hidden products run in bf16 (matmul_dtype auto): no dimension is the obs,
+        # action or output width (all <= 10 here); the batch dimension is 100
+        hidden = min(*a[1:], *b[1:]) >= 100
+        dtype = torch.bfloat16 if hidden else torch.float32
+        x, y = torch.randn(a).to(dtype), torch.randn(b).to(dtype)
+        for _ in range(20):
+            torch.bmm(x, y)
+        t0 = time.perf_counter()
+        for _ in range(200):
+            torch.bmm(x, y)
+        alone = (time.perf_counter() - t0) / 200 * 1e6
+        print(f"  {a!s:16s} x {b!s:16s} {e.count / n_updates:4.1f}  "
+              f"{e.self_cpu_time_total / e.count:7.1f}  {alone:7.1f}  ({dtype})")
 
 
 if __name__ == "__main__":

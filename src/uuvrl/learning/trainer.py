@@ -123,7 +123,7 @@ def set_process_threads(cfg: Config) -> None:
         warnings.warn(
             f"train.torch_threads={cfg.train.torch_threads} with OMP_WAIT_POLICY=PASSIVE (set by "
             "`import uuvrl` unless you set it): torch's OpenMP workers sleep between the "
-            "update's small kernels, and two threads ran the update 3-5x slower than one "
+            "update's small kernels, and two threads ran the update about 3x slower than one "
             "(docs/speed.md). For a lone run on an idle machine start Python with "
             "OMP_WAIT_POLICY=ACTIVE; otherwise keep train.torch_threads=1.",
             RuntimeWarning, stacklevel=2)
