@@ -16,6 +16,11 @@ scores, and an exact permutation test on the whole curves (statistic: the mean s
 difference between the two arms' mean curves, over all label permutations).
 
     python benchmarks/fast_vs_reference.py [--seeds 5] [--json results/bench/fast_vs_reference.json]
+
+``--reuse OLD.json --arms fast,seed-batch`` runs only the named arms and takes the others'
+curves from an earlier result of the same settings (for a change that leaves those arms' code
+alone); ``--verify-reused K`` first reruns the first K seeds of each reused arm and stops unless
+their curves are identical to the stored ones.
 """
 
 from __future__ import annotations
@@ -103,6 +108,11 @@ def main() -> None:
     ap.add_argument("--last", type=int, default=10, help="episodes in the final score")
     ap.add_argument("--seed-batch", action="store_true", help="also the seeds-as-a-batch arm")
     ap.add_argument("--json", type=Path)
+    ap.add_argument("--arms", default="reference,fast,seed-batch",
+                    help="arms to run (seed-batch only with --seed-batch)")
+    ap.add_argument("--reuse", type=Path, help="take the arms not run from this earlier JSON")
+    ap.add_argument("--verify-reused", type=int, default=0, metavar="K",
+                    help="rerun K seeds of each reused arm; stop unless identical")
     args = ap.parse_args()
     short = [f"env.max_steps={args.max_steps}", f"algo.m_min={args.m_min}",
              f"train.episodes={args.episodes}", "train.progress_bar=false",
@@ -110,8 +120,29 @@ def main() -> None:
     out: dict[str, Any] = {"command": " ".join(["python", *sys.argv]), "overrides": short,
                            "arms": ARMS, "loadavg_before": os.getloadavg(), "curves": {}, "wall_s": {}}
     arms = [("reference", False), ("fast", False)] + ([("seed-batch", True)] if args.seed_batch else [])
+    run = set(args.arms.split(","))
+    old: dict[str, Any] = {}
+    if args.reuse is not None:
+        import json
+
+        old = json.loads(args.reuse.read_text(encoding="utf-8"))
+        if old.get("overrides") != short or old.get("arms") != ARMS:
+            raise SystemExit(f"{args.reuse} was run with other settings: {old.get('overrides')}")
+        out["reused"] = {"file": str(args.reuse), "arms": [a for a, _ in arms if a not in run]}
     for arm, batch in arms:
-        out["curves"][arm], out["wall_s"][arm] = run_arm(arm, args.seeds, short, batch)
+        if arm in run:
+            out["curves"][arm], out["wall_s"][arm] = run_arm(arm, args.seeds, short, batch)
+            continue
+        if arm not in old.get("curves", {}) or len(old["curves"][arm]) < args.seeds:
+            raise SystemExit(f"arm {arm!r} is neither run (--arms) nor in --reuse with {args.seeds} seeds")
+        out["curves"][arm], out["wall_s"][arm] = old["curves"][arm][:args.seeds], old["wall_s"][arm]
+        if args.verify_reused and not batch:
+            again, _ = run_arm(arm, args.verify_reused, short, batch)
+            same = again == out["curves"][arm][:args.verify_reused]
+            out["reused"][f"{arm}_rerun_identical_seeds"] = args.verify_reused if same else 0
+            if not same:
+                raise SystemExit(f"arm {arm!r} rerun differs from {args.reuse}: rerun it in full")
+            print(f"{arm}: {args.verify_reused} seed(s) rerun, curves identical to {args.reuse}")
     out["fast_vs_reference"] = compare(out["curves"]["fast"], out["curves"]["reference"], args.last)
     if args.seed_batch:
         out["seed_batch_vs_reference"] = compare(out["curves"]["seed-batch"], out["curves"]["reference"],

@@ -239,7 +239,7 @@ def compiled(fn: Callable[..., Any], cpp_wrapper: bool = False, **static: Any) -
     """``torch.compile(functools.partial(fn, **static))``, once per process and settings
     (inductor also caches the generated code on disk, so a second process compiles faster).
     ``cpp_wrapper``: inductor calls its kernels from generated C++ instead of Python (fewer
-    Python calls per update; a longer first compile)."""
+    Python calls per update; the first compile took as long here)."""
     import torch._inductor.inductor_prims  # registers prims.inductor_force_stride_order (row_major)
 
     options: dict[str, Any] | None = {"cpp_wrapper": True} if cpp_wrapper else None
@@ -310,9 +310,8 @@ def critic_grads(
     loss and mean Q_1, the batch's observations (S, B, d) for the actor step). Pure but for
     one side effect: the critics' Adam step counts ``qf_steps`` + 1 (:func:`count_`, for the
     Adam step that follows). The batch is gathered here (:func:`gather`: inside the compiled
-    graph when compiled);
-    ``standard_normal`` (S, B, a) or None (no smoothing). The TD target is float32 whatever
-    ``lowp`` (its products' outputs are float32)."""
+    graph when compiled); ``standard_normal`` (S, B, a) or None (no smoothing). The TD target is
+    float32 whatever ``lowp`` (its products' outputs are float32)."""
     with torch.no_grad():
         count_(qf_steps)
         obs, actions, rewards, next_obs, terminated = gather(replay, rows, n_seeds)
