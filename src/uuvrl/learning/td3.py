@@ -205,9 +205,9 @@ class TD3:
         q_sum, a_sum = fast.td3_steps(actor, actor_target, qf, qf_target, actor_adam, qf_adam,
                                       buffers, idx, noise or None, **settings)
         n_actor = sum(pattern)
-        self._fast_q += q_sum
+        self._stats[0::2] += q_sum  # rows: critic loss, actor loss, mean Q_1
         if a_sum is not None:
-            self._fast_a += a_sum
+            self._stats[1] += a_sum
         self._n_stats[0] += n_updates
         self._n_stats[1] += n_actor
         self.n_critic_updates += 0 if critic_only else n_updates
@@ -215,23 +215,19 @@ class TD3:
 
     # ---- logging -------------------------------------------------------------------------
     def _reset_stats(self) -> None:
-        self._stats = [torch.zeros(()), torch.zeros(()), torch.zeros(())]
-        """Sums from :meth:`update`: critic loss, actor loss, mean Q_1."""
-        self._fast_q = torch.zeros(2, 1)
-        """Sums from :meth:`train_fast`: critic loss and mean Q_1 (one add per call)."""
-        self._fast_a = torch.zeros(1)
-        """Sum of the actor losses from :meth:`train_fast`."""
+        self._stats = torch.zeros(3, 1)
+        """Sums of critic loss, actor loss and mean Q_1 (one seed: the layout of
+        ``seeds.SeedBatchAgent``)."""
         self._n_stats = [0, 0]
 
     def pop_stats(self) -> dict[str, float]:
         """Mean critic loss, actor loss and Q_1 since the last call (NaN where none); resets."""
         nc, na = self._n_stats
-        c, a, q, fc, fq, fa = torch.cat(  # the one host sync
-            [torch.stack(self._stats), self._fast_q.view(2), self._fast_a]).tolist()
+        c, a, q = self._stats[:, 0].tolist()  # the one host sync
         out = {
-            "critic_loss": (c + fc) / nc if nc else float("nan"),
-            "actor_loss": (a + fa) / na if na else float("nan"),
-            "mean_q": (q + fq) / nc if nc else float("nan"),
+            "critic_loss": c / nc if nc else float("nan"),
+            "actor_loss": a / na if na else float("nan"),
+            "mean_q": q / nc if nc else float("nan"),
         }
         self._reset_stats()
         return out
