@@ -216,7 +216,7 @@ def test_a_dead_worker_is_retried_in_a_fresh_pool(tmp_path: Path) -> None:
                         progress=Progress(3, tmp_path, 2, stream), retries=1)
     assert [r["status"] for r in results] == ["ok", "ok", "failed"]
     assert "worker process died" in results[2]["error"] and "after 1 retry" in results[2]["error"]
-    assert "running 3 unfinished run(s) again, each in its own process" in stream.getvalue()
+    assert "running 3 unfinished unit(s) again, each in its own process" in stream.getvalue()
 
 
 # ---- the real runner: skip completed, resume from the checkpoint -------------------------------
