@@ -104,8 +104,8 @@ class AlgoConfig:
         f"when a run plans >= {COMPILE_AUTO_UPDATES} updates"
     )
     compile_cpp_wrapper: bool = _f(
-        True, "with compile: inductor's C++ wrapper instead of its Python one (~4 % faster; "
-        "docs/speed.md)"
+        True, "with compile: inductor's C++ wrapper instead of its Python one (fewer Python "
+        "calls per update; docs/speed.md)"
     )
     matmul_dtype: Literal["float32", "bfloat16", "auto"] = _f(
         "auto", "fast update's hidden products: auto = bf16 where the CPU has AMX/AVX512-BF16"
