@@ -39,6 +39,9 @@ def main() -> None:
     ap.add_argument("--layouts", action="store_true",
                     help="only time the critic's bf16 weight-gradient product with a row-major "
                          "and a column-major left operand (what fast.row_major is for)")
+    ap.add_argument("--step-parts", action="store_true",
+                    help="only time the parts of an env step (act, env, replay write, update) and "
+                         "acting right after an update against acting again")
     ap.add_argument("--updates", type=int, default=0,
                     help="profile this many updates alone instead of an episode")
     args = ap.parse_args()
@@ -52,6 +55,9 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         ours = Ours(args.set, 1000, Path(tmp))
         print(f"warm-up: {ours.run(600):.0f} env steps/s, then {ours.run(600):.0f}")
+        if args.step_parts:
+            time_step_parts(ours)
+            return
         if args.updates:
             td3, replay = ours.trainer.agent.td3, ours.trainer.replay  # type: ignore[union-attr]
             with profile(activities=[ProfilerActivity.CPU], record_shapes=True) as prof:
@@ -75,6 +81,44 @@ def _per_call_us(f: Any, n: int = 400) -> float:
     for _ in range(n):
         f()
     return (time.perf_counter() - t0) / n * 1e6
+
+
+def time_step_parts(ours: Any, n: int = 400) -> None:
+    """Microseconds per env step of each part of the training loop, as Trainer.run_episode
+    runs them; then acting right after an update against acting a second time."""
+    import numpy as np
+    import torch
+
+    tr = ours.trainer
+    agent, env, replay = tr.agent, tr.env, tr.replay
+    obs, _ = env.reset(seed=123)
+    parts = np.zeros(4)
+    for _ in range(n):
+        t0 = time.perf_counter()
+        action = agent.act(torch.from_numpy(np.asarray(obs, np.float32))[None])[0].numpy()
+        t1 = time.perf_counter()
+        nxt, reward, term, trunc, _ = env.step(action)
+        t2 = time.perf_counter()
+        replay.add(obs, action, float(reward), nxt, bool(term))
+        t3 = time.perf_counter()
+        agent.learn_step(replay)
+        t4 = time.perf_counter()
+        obs = env.reset()[0] if (term or trunc) else nxt
+        parts += [t1 - t0, t2 - t1, t3 - t2, t4 - t3]
+    act, step, add, learn = parts / n * 1e6
+    print(f"per env step: act {act:.0f} us, env step {step:.0f} us, replay write {add:.0f} us, "
+          f"update {learn:.0f} us")
+    o = torch.from_numpy(np.asarray(obs, np.float32))[None]
+    first, again = np.zeros(n), np.zeros(n)
+    for i in range(n):
+        agent.learn_step(replay)
+        t0 = time.perf_counter()
+        agent.act(o)
+        t1 = time.perf_counter()
+        agent.act(o)
+        first[i], again[i] = t1 - t0, time.perf_counter() - t1
+    print(f"acting right after an update {np.median(first) * 1e6:.0f} us, "
+          f"again at once {np.median(again) * 1e6:.0f} us (medians)")
 
 
 def time_layouts() -> None:
