@@ -29,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from train_speed import Ours
 from uuvrl.learning import fast
 
-CRITIC = dict(n_seeds=1, actor_linear=True, n_critics=2, gamma=0.99, policy_noise=0.2,
+CRITIC: dict[str, Any] = dict(n_seeds=1, actor_linear=True, n_critics=2, gamma=0.99, policy_noise=0.2,
               noise_clip=0.5, lowp=True)
 
 
@@ -88,9 +88,16 @@ def main() -> None:
         graphs[do_actor](state, buffers, replay.sample_indices(100), torch.randn(1, 100, 4),
                          scalars)
 
+    def pair_whole() -> None:
+        update(False)
+        update(True)
+
+    def pair_library() -> None:
+        td3.train(replay, 1)
+        td3.train(replay, 1)
+
     for _ in range(2):
-        one = median_ms(lambda: (update(False), update(True)))
-        now = median_ms(lambda: (td3.train(replay, 1), td3.train(replay, 1)))
+        one, now = median_ms(pair_whole), median_ms(pair_library)
         print(f"a pair of updates: whole-update graph {one:.3f} ms, the library's fast path "
               f"{now:.3f} ms ({now / one:.2f}x)")
 
