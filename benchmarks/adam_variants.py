@@ -12,26 +12,20 @@ update and the bf16 copy over a flat array (docs/speed.md, "Tried and not kept")
 from __future__ import annotations
 
 import functools
-import time
 from typing import Any
 
 import numba
 import numpy as np
 import torch
 
+from timing import median_call_s
+
 SHAPES = [(2, 10, 400), (2, 1, 400), (2, 400, 300), (2, 1, 300), (2, 300, 200), (2, 1, 200),
           (2, 200, 1), (2, 1, 1)]
 
 
 def median_us(f: Any, n: int = 300) -> float:
-    for _ in range(20):
-        f()
-    ts = []
-    for _ in range(n):
-        t0 = time.perf_counter()
-        f()
-        ts.append(time.perf_counter() - t0)
-    return float(np.median(ts) * 1e6)
+    return median_call_s(f, n) * 1e6
 
 
 def torch_adam(params: list[torch.Tensor], grads: list[torch.Tensor], m: list[torch.Tensor],

@@ -17,15 +17,14 @@ from __future__ import annotations
 import functools
 import sys
 import tempfile
-import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import torch
 import torch._inductor.inductor_prims
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from timing import median_call_s
 from train_speed import Ours
 from uuvrl.learning import fast
 
@@ -59,14 +58,7 @@ def whole(state: tuple[Any, ...], replay: list[torch.Tensor], rows: torch.Tensor
 
 
 def median_ms(f: Any, n: int = 300) -> float:
-    for _ in range(20):
-        f()
-    ts = []
-    for _ in range(n):
-        t0 = time.perf_counter()
-        f()
-        ts.append(time.perf_counter() - t0)
-    return float(np.median(ts) * 1e3)
+    return median_call_s(f, n) * 1e3
 
 
 def main() -> None:
