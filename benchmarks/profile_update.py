@@ -74,8 +74,9 @@ def main() -> None:
             print_products(prof, args.updates)
 
 
-def _per_call_us(f: Any, n: int = 400) -> float:
-    for _ in range(30):
+def _per_call_us(f: Any, n: int = 400, warmup: int = 30) -> float:
+    """Mean wall time of ``f()`` over ``n`` calls after ``warmup`` untimed ones, us."""
+    for _ in range(warmup):
         f()
     t0 = time.perf_counter()
     for _ in range(n):
@@ -141,21 +142,19 @@ def print_products(prof: Any, n_updates: int) -> None:
     import torch
 
     print("products: calls/update, us/call in the update, us/call alone (fresh operands)")
-    for e in prof.key_averages(group_by_input_shape=True):
-        if e.key != "aten::bmm" or not e.input_shapes or len(e.input_shapes) < 2:
-            continue
+    rows = [e for e in prof.key_averages(group_by_input_shape=True)
+            if e.key == "aten::bmm" and e.input_shapes and len(e.input_shapes) >= 2]
+    if not rows:
+        print("  none recorded: inductor's C++ wrapper calls them unseen; add "
+              "--set algo.compile_cpp_wrapper=false")
+    for e in rows:
         a, b = e.input_shapes[0], e.input_shapes[1]
         # hidden-to-hidden products run in bf16 (matmul_dtype auto): no dimension is the obs,
         # action or output width (all <= 10 here); the batch dimension is 100
         hidden = min(*a[1:], *b[1:]) >= 100
         dtype = torch.bfloat16 if hidden else torch.float32
         x, y = torch.randn(a).to(dtype), torch.randn(b).to(dtype)
-        for _ in range(20):
-            torch.bmm(x, y)
-        t0 = time.perf_counter()
-        for _ in range(200):
-            torch.bmm(x, y)
-        alone = (time.perf_counter() - t0) / 200 * 1e6
+        alone = _per_call_us(lambda x=x, y=y: torch.bmm(x, y), n=200, warmup=20)
         print(f"  {a!s:16s} x {b!s:16s} {e.count / n_updates:4.1f}  "
               f"{e.self_cpu_time_total / e.count:7.1f}  {alone:7.1f}  ({dtype})")
 
