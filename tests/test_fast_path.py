@@ -46,6 +46,11 @@ def state(agent: TD3) -> dict[str, torch.Tensor]:
 @pytest.mark.parametrize("kw", [
     {}, {"name": "ddpg", "twin_critics": False, "target_smoothing": False, "policy_delay": 1},
     {"fused_adam": False, "policy_delay": 3},
+    # the whole-update function (Adam in torch ops), eager; compiled in the slow test below
+    {"compile_whole_update": True},
+    {"compile_whole_update": True, "fused_adam": False, "policy_delay": 3},
+    {"compile_whole_update": True, "name": "ddpg", "twin_critics": False,
+     "target_smoothing": False, "policy_delay": 1},
 ])
 def test_fast_update_equals_reference_update(kw: dict[str, object]) -> None:
     ref, fst = pair(**kw)
@@ -134,10 +139,11 @@ def copy_actor(a: torch.nn.Module) -> torch.nn.Module:
     return copy.deepcopy(a)
 
 
-def test_seed_batch_equals_separate_fast_runs() -> None:
+@pytest.mark.parametrize("whole", [None, True])
+def test_seed_batch_equals_separate_fast_runs(whole: bool | None) -> None:
     from uuvrl.learning.seeds import SeedBatchAgent
     cfg = AlgoConfig(name="td3", actor_hidden=(32, 24), critic_hidden=(40, 30), batch_size=50,
-                     matmul_dtype="float32")
+                     matmul_dtype="float32", compile_whole_update=whole)
     seeds = [3, 7]
     batch = SeedBatchAgent(OBS, ACT, cfg, seeds)
     singles = [TD3(OBS, ACT, cfg, seed=s) for s in seeds]
@@ -242,9 +248,9 @@ def test_compile_auto_follows_the_planned_number_of_updates() -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("cpp_wrapper", [False, True])
-def test_compiled_update_equals_reference_update(cpp_wrapper: bool) -> None:
-    ref, fst = pair(compile=True, compile_cpp_wrapper=cpp_wrapper)
+@pytest.mark.parametrize("cpp_wrapper,whole", [(False, False), (True, False), (True, True)])
+def test_compiled_update_equals_reference_update(cpp_wrapper: bool, whole: bool) -> None:
+    ref, fst = pair(compile=True, compile_cpp_wrapper=cpp_wrapper, compile_whole_update=whole)
     rb_ref, rb_fst = filled_replay(), filled_replay()
     for n in (1, 4):
         ref.train(rb_ref, n)

@@ -107,6 +107,10 @@ class AlgoConfig:
         True, "with compile: inductor's C++ wrapper instead of its Python one (fewer Python "
         "calls per update; docs/speed.md)"
     )
+    compile_whole_update: bool | None = _f(
+        None, "each env step's updates as one function, Adam inside in torch ops: one graph "
+        "when compiled (false: two gradient graphs, torch's fused Adam between); null = as compile"
+    )
     matmul_dtype: Literal["float32", "bfloat16", "auto"] = _f(
         "auto", "fast update's hidden products: auto = bf16 where the CPU has AMX/AVX512-BF16"
     )

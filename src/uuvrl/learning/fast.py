@@ -214,6 +214,48 @@ def count_(steps: Sequence[torch.Tensor]) -> None:
         t.add_(1.0)
 
 
+def adam_scaled_(
+    params: Sequence[torch.Tensor],
+    grads: Sequence[torch.Tensor],
+    exp_avgs: Sequence[torch.Tensor],
+    exp_avg_sqs: Sequence[torch.Tensor],
+    step_size: torch.Tensor,
+    bias_correction2_sqrt: torch.Tensor,
+    betas: tuple[float, float] = (0.9, 0.999),
+    eps: float = 1e-8,
+) -> None:
+    """torch's Adam formula in place (no weight decay, no amsgrad) with its bias corrections
+    given as 0-d tensors, ``step_size = lr / (1 - beta1^t)`` and ``sqrt(1 - beta2^t)``
+    (:func:`adam_corrections`): traceable, so inside a compiled graph it fuses with what reads
+    the new parameters next, and nothing is computed per element but the update itself. The
+    step counts are left to :func:`count_`."""
+    beta1, beta2 = betas
+    for p, g, m, v in zip(params, grads, exp_avgs, exp_avg_sqs):
+        m.lerp_(g, 1.0 - beta1)
+        v.mul_(beta2).addcmul_(g, g, value=1.0 - beta2)
+        p.sub_(step_size * m / (v.sqrt() / bias_correction2_sqrt + eps))
+
+
+def adam_corrections(
+    qf_step: int, actor_step: int, pattern: Sequence[bool], critic_lr: float, actor_lr: float,
+    betas: tuple[float, float] = (0.9, 0.999),
+) -> torch.Tensor:
+    """(U, 4) float32: for each update of ``pattern`` (True: it trains the actor) the critics'
+    ``lr / (1 - beta1^t)``, ``sqrt(1 - beta2^t)`` and the actor's (its last ones repeated where
+    the update leaves the actor alone), from the Adam step counts before the updates. Computed
+    in float64 as torch's fused kernel does, then rounded once."""
+    beta1, beta2 = betas
+    out = []
+    ta = actor_step
+    for i, do_actor in enumerate(pattern):
+        tq = qf_step + i + 1
+        ta += bool(do_actor)
+        tc = max(ta, 1)
+        out.append([critic_lr / (1.0 - beta1**tq), (1.0 - beta2**tq) ** 0.5,
+                    actor_lr / (1.0 - beta1**tc), (1.0 - beta2**tc) ** 0.5])
+    return torch.tensor(out, dtype=torch.float32)
+
+
 def adam_state(optimizer: torch.optim.Optimizer, params: Sequence[torch.Tensor]) -> tuple[
         list[torch.Tensor], list[torch.Tensor], list[torch.Tensor]]:
     """(exp_avgs, exp_avg_sqs, steps) of ``params`` in ``optimizer``, created as torch's Adam
@@ -289,6 +331,53 @@ def gather(replay: Sequence[torch.Tensor], rows: torch.Tensor, n_seeds: int) -> 
     return [t.index_select(0, rows).view(n_seeds, -1, *t.shape[1:]) for t in replay]
 
 
+def td_targets(
+    actor_target: list[torch.Tensor],
+    qf_target: list[torch.Tensor],
+    next_obs: torch.Tensor,
+    rewards: torch.Tensor,
+    terminated: torch.Tensor,
+    standard_normal: torch.Tensor | None,
+    *,
+    n_seeds: int,
+    actor_linear: bool,
+    n_critics: int,
+    gamma: float,
+    policy_noise: float,
+    noise_clip: float,
+    lowp: bool,
+) -> torch.Tensor:
+    """Eq. 15-16 for S seeds: ``y = r + gamma (1 - terminated) min_j Q'_j(s', F')`` (S, B) from
+    next_obs (S, B, d), rewards and terminated (S, B), ``standard_normal`` (S, B, a) or None (no
+    smoothing). Float32 whatever ``lowp`` (its products' outputs are float32)."""
+    batch = next_obs.shape[1]
+    next_a = torch.tanh(mlp_forward(next_obs, as_layers(actor_target, actor_linear), lowp)[0])
+    if standard_normal is not None:
+        noise = (standard_normal * policy_noise).clamp(-noise_clip, noise_clip)
+        next_a = (next_a + noise).clamp(-1.0, 1.0)
+    q_next = mlp_forward(_critic_input(next_obs, next_a, n_critics), as_layers(qf_target, False),
+                         lowp)[0]
+    q_next = q_next.view(n_seeds, n_critics, batch).min(dim=1).values
+    return rewards + gamma * (1.0 - terminated) * q_next
+
+
+def critic_loss_grads(
+    qf: list[torch.Tensor], obs: torch.Tensor, actions: torch.Tensor, y: torch.Tensor, *,
+    n_seeds: int, n_critics: int, lowp: bool,
+) -> tuple[list[torch.Tensor], torch.Tensor]:
+    """Eq. 17-20 for S seeds: (gradients of ``qf`` (flat) of the sum over seeds and critics of
+    ``mean_B (q_j - y)^2``, stats (2, S): each seed's critic loss and mean Q_1)."""
+    batch = obs.shape[1]
+    q_layers = as_layers(qf, False)
+    q, saved = mlp_forward(_critic_input(obs, actions, n_critics), q_layers, lowp)
+    td = q.view(n_seeds, n_critics, batch) - y[:, None]
+    qf_loss = td.square().mean(dim=-1).sum(dim=-1)  # (S,): each seed's own loss
+    mean_q = q.view(n_seeds, n_critics, batch)[:, 0].mean(dim=-1)
+    # d/dq of sum_j mean_B (q_j - y)^2
+    grads, _ = mlp_backward((2.0 / batch) * td.reshape(-1, batch, 1), saved, q_layers)
+    return as_flat(grads, False), torch.stack([qf_loss, mean_q])
+
+
 def critic_grads(
     actor_target: list[torch.Tensor],
     qf: list[torch.Tensor],
@@ -310,28 +399,16 @@ def critic_grads(
     loss and mean Q_1, the batch's observations (S, B, d) for the actor step). Pure but for
     one side effect: the critics' Adam step counts ``qf_steps`` + 1 (:func:`count_`, for the
     Adam step that follows). The batch is gathered here (:func:`gather`: inside the compiled
-    graph when compiled); ``standard_normal`` (S, B, a) or None (no smoothing). The TD target is
-    float32 whatever ``lowp`` (its products' outputs are float32)."""
+    graph when compiled); ``standard_normal`` (S, B, a) or None (no smoothing)."""
     with torch.no_grad():
         count_(qf_steps)
         obs, actions, rewards, next_obs, terminated = gather(replay, rows, n_seeds)
-        batch = obs.shape[1]
-        next_a = torch.tanh(mlp_forward(next_obs, as_layers(actor_target, actor_linear), lowp)[0])
-        if standard_normal is not None:
-            noise = (standard_normal * policy_noise).clamp(-noise_clip, noise_clip)
-            next_a = (next_a + noise).clamp(-1.0, 1.0)
-        qt_layers = as_layers(qf_target, False)
-        q_next = mlp_forward(_critic_input(next_obs, next_a, n_critics), qt_layers, lowp)[0]
-        q_next = q_next.view(n_seeds, n_critics, batch).min(dim=1).values
-        y = rewards + gamma * (1.0 - terminated) * q_next  # (S, B)
-        # d/dq of sum_j mean_B (q_j - y)^2
-        q_layers = as_layers(qf, False)
-        q, saved = mlp_forward(_critic_input(obs, actions, n_critics), q_layers, lowp)
-        td = q.view(n_seeds, n_critics, batch) - y[:, None]
-        qf_loss = td.square().mean(dim=-1).sum(dim=-1)  # (S,): each seed's own loss
-        mean_q = q.view(n_seeds, n_critics, batch)[:, 0].mean(dim=-1)
-        grads, _ = mlp_backward((2.0 / batch) * td.reshape(-1, batch, 1), saved, q_layers)
-    return as_flat(grads, False), torch.stack([qf_loss, mean_q]), obs
+        y = td_targets(actor_target, qf_target, next_obs, rewards, terminated, standard_normal,
+                       n_seeds=n_seeds, actor_linear=actor_linear, n_critics=n_critics,
+                       gamma=gamma, policy_noise=policy_noise, noise_clip=noise_clip, lowp=lowp)
+        grads, stats = critic_loss_grads(qf, obs, actions, y, n_seeds=n_seeds,
+                                         n_critics=n_critics, lowp=lowp)
+    return grads, stats, obs
 
 
 def actor_grads(
@@ -369,6 +446,65 @@ def actor_grads(
     return as_flat(grads, actor_linear), -q1.mean(dim=(1, 2))
 
 
+def td3_updates(
+    actor: list[torch.Tensor],
+    actor_target: list[torch.Tensor],
+    qf: list[torch.Tensor],
+    qf_target: list[torch.Tensor],
+    actor_adam: AdamState,
+    qf_adam: AdamState,
+    replay: list[torch.Tensor],
+    rows: list[torch.Tensor],
+    standard_normal: list[torch.Tensor] | None,
+    corrections: torch.Tensor,
+    *,
+    pattern: tuple[bool, ...],
+    n_seeds: int,
+    actor_linear: bool,
+    n_critics: int,
+    gamma: float,
+    policy_noise: float,
+    noise_clip: float,
+    tau: float,
+    betas: tuple[float, float],
+    eps: float,
+    lowp: bool,
+) -> tuple[torch.Tensor, torch.Tensor | None]:
+    """Every update of ``pattern`` in one function (one compiled graph under
+    :func:`compiled`): the maths of :func:`td3_steps`' loop, with Adam written out
+    (:func:`adam_scaled_`, its bias corrections from :func:`adam_corrections` in
+    ``corrections`` (U, 4)) so that nothing leaves the graph: inductor then fuses each Adam
+    step with the bf16 casts and soft updates that read its result, and the graph is entered
+    once per env step instead of twice per actor update."""
+    static: dict[str, Any] = dict(n_seeds=n_seeds, actor_linear=actor_linear,
+                                  n_critics=n_critics, gamma=gamma, policy_noise=policy_noise,
+                                  noise_clip=noise_clip, lowp=lowp)
+    q_total: torch.Tensor | None = None
+    a_total: torch.Tensor | None = None
+    with torch.no_grad():
+        for i, do_actor in enumerate(pattern):
+            count_(qf_adam[2])
+            obs, actions, rewards, next_obs, terminated = gather(replay, rows[i], n_seeds)
+            noise = None if standard_normal is None else standard_normal[i]
+            y = td_targets(actor_target, qf_target, next_obs, rewards, terminated, noise, **static)
+            grads, stats = critic_loss_grads(qf, obs, actions, y, n_seeds=n_seeds,
+                                             n_critics=n_critics, lowp=lowp)
+            adam_scaled_(qf, grads, qf_adam[0], qf_adam[1], corrections[i, 0],
+                         corrections[i, 1], betas, eps)
+            q_total = stats if q_total is None else q_total + stats
+            if do_actor:
+                a_grads, actor_loss = actor_grads(actor, qf, obs, actor_adam[2], qf_target,
+                                                  actor_linear=actor_linear, n_critics=n_critics,
+                                                  lowp=lowp, tau=tau)  # + eq. 23
+                adam_scaled_(actor, a_grads, actor_adam[0], actor_adam[1], corrections[i, 2],
+                             corrections[i, 3], betas, eps)
+                for t, o in zip(actor_target, actor):  # eq. 22
+                    t.lerp_(o, tau)
+                a_total = actor_loss if a_total is None else a_total + actor_loss
+    assert q_total is not None, "pattern must hold at least one update"
+    return q_total, a_total
+
+
 def td3_steps(
     actor: list[torch.Tensor],
     actor_target: list[torch.Tensor],
@@ -394,6 +530,7 @@ def td3_steps(
     fused_adam: bool,
     compile_grads: bool = False,
     cpp_wrapper: bool = False,
+    whole_graph: bool = False,
 ) -> tuple[torch.Tensor, torch.Tensor | None]:
     """``len(pattern)`` TD3 updates in place (the maths of ``TD3.update``, eq. 15-23) for S
     seeds at once, sampling inside. Update ``i`` trains on the mini-batch at ``rows[i]``
@@ -406,9 +543,23 @@ def td3_steps(
     ``actor`` and ``qf`` are flat parameter lists (see :func:`as_layers`), critics grouped
     seed-major (S * n_critics); the gradients are those of the sum of the seeds' losses, so
     each seed's parameters get exactly their own gradient. ``compile_grads``: the two gradient
-    functions run compiled (:func:`compiled`, with ``cpp_wrapper``). Returns the statistics
+    functions run compiled (:func:`compiled`, with ``cpp_wrapper``). ``whole_graph``: instead,
+    every update of ``pattern`` runs in :func:`td3_updates` (one compiled graph with
+    ``compile_grads``, Adam in torch ops). Returns the statistics
     summed over the updates: (critic loss, mean Q_1) as (2, S), and the actor loss (S,) or None
     when no update trained the actor."""
+    if whole_graph:
+        corrections = adam_corrections(int(qf_adam[2][0].item()), int(actor_adam[2][0].item()),
+                                       pattern, critic_lr, actor_lr)
+        static: dict[str, Any] = dict(
+            pattern=tuple(pattern), n_seeds=n_seeds, actor_linear=actor_linear,
+            n_critics=n_critics, gamma=gamma, policy_noise=policy_noise, noise_clip=noise_clip,
+            tau=tau, betas=(0.9, 0.999), eps=1e-8, lowp=lowp)
+        fn: Callable[..., Any] = (compiled(td3_updates, cpp_wrapper, **static) if compile_grads
+                                  else functools.partial(td3_updates, **static))
+        return fn(actor, actor_target, qf, qf_target, actor_adam, qf_adam, list(replay),
+                  list(rows), None if standard_normal is None else list(standard_normal),
+                  corrections)
     shared: dict[str, Any] = dict(actor_linear=actor_linear, n_critics=n_critics, lowp=lowp)
     critic_static: dict[str, Any] = dict(**shared, n_seeds=n_seeds, gamma=gamma,
                                          policy_noise=policy_noise, noise_clip=noise_clip)

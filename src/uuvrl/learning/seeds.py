@@ -43,6 +43,7 @@ from uuvrl.learning.config import AlgoConfig, Config, dump_config
 from uuvrl.learning.il_td3 import make_agent
 from uuvrl.learning.networks import Actor
 from uuvrl.learning.replay import ReplayBuffer
+from uuvrl.learning.td3 import fast_settings
 
 
 def _zeros_like(ts: Sequence[torch.Tensor]) -> list[torch.Tensor]:
@@ -185,14 +186,7 @@ class SeedBatchAgent:
         assert idx is not None
         pattern = tuple(not critic_only and (self.n_critic_updates + i + 1) % cfg.policy_delay == 0
                         for i in range(n_updates))
-        settings: dict[str, Any] = dict(
-            pattern=pattern, n_seeds=self.n_seeds, actor_linear=False, n_critics=self.n_critics,
-            gamma=cfg.gamma,
-            policy_noise=cfg.policy_noise, noise_clip=cfg.noise_clip, tau=cfg.tau,
-            actor_lr=cfg.actor_lr, critic_lr=cfg.critic_lr, lowp=self.lowp,
-            fused_adam=cfg.fused_adam, compile_grads=bool(cfg.compile),
-            cpp_wrapper=cfg.compile_cpp_wrapper,
-        )
+        settings = fast_settings(cfg, pattern, self.n_seeds, False, self.n_critics, self.lowp)
         # row of (seed s, index i) in the flattened buffers: s * capacity + i
         rows = list((idx + self._row_offsets).flatten(1))
         q_sum, a_sum = fast.td3_steps(

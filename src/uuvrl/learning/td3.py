@@ -53,6 +53,20 @@ def make_adam(params: list[torch.nn.Parameter], lr: float, fused: bool) -> torch
     return torch.optim.Adam(params, lr=lr)
 
 
+def fast_settings(cfg: AlgoConfig, pattern: tuple[bool, ...], n_seeds: int, actor_linear: bool,
+                  n_critics: int, lowp: bool) -> dict[str, Any]:
+    """Keyword arguments of :func:`uuvrl.learning.fast.td3_steps` from ``algo`` (one seed's
+    :class:`TD3` and ``seeds.SeedBatchAgent`` alike)."""
+    return dict(
+        pattern=pattern, n_seeds=n_seeds, actor_linear=actor_linear, n_critics=n_critics,
+        gamma=cfg.gamma, policy_noise=cfg.policy_noise, noise_clip=cfg.noise_clip, tau=cfg.tau,
+        actor_lr=cfg.actor_lr, critic_lr=cfg.critic_lr, lowp=lowp, fused_adam=cfg.fused_adam,
+        compile_grads=bool(cfg.compile), cpp_wrapper=cfg.compile_cpp_wrapper,
+        whole_graph=bool(cfg.compile if cfg.compile_whole_update is None
+                         else cfg.compile_whole_update),
+    )
+
+
 class TD3:
     """Actor, twin critics, their targets and optimisers, and the TD3/DDPG update."""
 
@@ -192,14 +206,7 @@ class TD3:
         pattern = tuple(not critic_only and (self.n_critic_updates + i + 1) % cfg.policy_delay == 0
                         for i in range(n_updates))
         actor, actor_target, qf, qf_target, actor_adam, qf_adam = self._fast_state()
-        settings: dict[str, Any] = dict(
-            pattern=pattern, n_seeds=1, actor_linear=True, n_critics=self.qf.n_critics,
-            gamma=cfg.gamma,
-            policy_noise=cfg.policy_noise, noise_clip=cfg.noise_clip, tau=cfg.tau,
-            actor_lr=cfg.actor_lr, critic_lr=cfg.critic_lr, lowp=self.lowp,
-            fused_adam=cfg.fused_adam, compile_grads=bool(cfg.compile),
-            cpp_wrapper=cfg.compile_cpp_wrapper,
-        )
+        settings = fast_settings(cfg, pattern, 1, True, self.qf.n_critics, self.lowp)
         # one seed: the buffers (capacity, ...) are already the flattened layout, rows = indices
         buffers = (replay.obs, replay.actions, replay.rewards, replay.next_obs, replay.terminated)
         q_sum, a_sum = fast.td3_steps(actor, actor_target, qf, qf_target, actor_adam, qf_adam,
