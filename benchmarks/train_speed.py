@@ -54,7 +54,8 @@ LEVERS: dict[str, list[str]] = {
     "+ bf16 hidden products": ["algo.compile=false", "algo.matmul_dtype=auto"],
     "+ torch.compile (inductor's Python wrapper)": [
         "algo.compile=true", "algo.matmul_dtype=auto", "algo.compile_cpp_wrapper=false"],
-    "+ inductor's C++ wrapper (the default fast path)": ["algo.compile=true"],
+    "+ inductor's C++ wrapper": ["algo.compile=true", "algo.compile_whole_update=false"],
+    "+ each step's updates as one graph (the default fast path)": ["algo.compile=true"],
 }
 """Our variants, each adding one lever to the one above (config overrides)."""
 TWO_THREADS = {"fast path, 2 torch threads": ["algo.compile=true", "train.torch_threads=2"]}
@@ -148,6 +149,7 @@ def seed_batch_worker(n_seeds: int, seconds: float, warmup: int, extra: list[str
 
     process_settings()
     cfg = td3_config(warmup, *extra)
+    torch.set_num_threads(cfg.train.torch_threads)
     with tempfile.TemporaryDirectory() as tmp:
         tr = SeedBatchTrainer(cfg, tmp, n_seeds)
         agent, envs = tr.agent, tr.envs
@@ -175,17 +177,22 @@ def seed_batch_worker(n_seeds: int, seconds: float, warmup: int, extra: list[str
 
 
 def several_seeds(seconds: float, warmup: int, extra: list[str]) -> dict[str, float]:
-    """4 seeds: two 1-thread processes with 2-seed batches at once, and one 4-seed process."""
-    def spawn(n: int) -> subprocess.Popen[str]:
+    """4 seeds: two 1-thread processes with 2-seed batches at once, one 4-seed process on one
+    thread, and one on two threads (spinning OpenMP workers: ``OMP_WAIT_POLICY=ACTIVE``)."""
+    def spawn(n: int, threads: int = 1) -> subprocess.Popen[str]:
+        env = {**os.environ, "OMP_WAIT_POLICY": "ACTIVE"} if threads > 1 else None
+        sets = [*extra, f"train.torch_threads={threads}"]
         return subprocess.Popen(
             [sys.executable, __file__, "--worker", str(n), "--seconds", str(seconds),
-             "--warmup", str(warmup), *[a for e in extra for a in ("--set", e)]],
-            stdout=subprocess.PIPE, text=True)
+             "--warmup", str(warmup), *[a for e in sets for a in ("--set", e)]],
+            stdout=subprocess.PIPE, text=True, env=env)
 
     procs = [spawn(2), spawn(2)]
     two = [float(p.communicate()[0].strip().splitlines()[-1]) for p in procs]
     one = float(spawn(4).communicate()[0].strip().splitlines()[-1])
-    return {"2 processes x 2-seed batch": sum(two), "1 process x 4-seed batch": one}
+    one_two = float(spawn(4, 2).communicate()[0].strip().splitlines()[-1])
+    return {"2 processes x 2-seed batch": sum(two), "1 process x 4-seed batch": one,
+            "1 process x 4-seed batch, 2 threads": one_two}
 
 
 def main() -> None:
