@@ -148,6 +148,10 @@ class TrainConfig:
         1, "numba.set_num_threads for the simulator (idle OpenMP workers spin and slow torch)"
     )
     flush_denormal: bool = _f(True, "flush float32 denormals to zero (torch.set_flush_denormal)")
+    keep_freed_memory: bool = _f(
+        True, "glibc malloc keeps freed memory in the process (mmap threshold 32 MiB, no trim): "
+        "no page faults for each update's fresh buffers; process-wide (docs/speed.md)"
+    )
     n_seeds: int = _f(
         1, "seeds train.seed.. trained in lockstep as one batch, into RUN_DIR/seed-N (docs/speed.md)"
     )

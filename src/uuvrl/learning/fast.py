@@ -447,6 +447,38 @@ def actor_grads(
     return as_flat(grads, actor_linear), -q1.mean(dim=(1, 2))
 
 
+def _update_loop(
+    pattern: Sequence[bool],
+    critic_step: Callable[[int], tuple[list[torch.Tensor], torch.Tensor, torch.Tensor]],
+    critic_adam: Callable[[int, list[torch.Tensor]], None],
+    actor_step: Callable[[torch.Tensor], tuple[list[torch.Tensor], torch.Tensor]],
+    actor_adam: Callable[[int, list[torch.Tensor]], None],
+    actor: list[torch.Tensor],
+    actor_target: list[torch.Tensor],
+    tau: float,
+) -> tuple[torch.Tensor, torch.Tensor | None]:
+    """TD3's schedule (the order of ``TD3.update``), shared by :func:`td3_steps` and
+    :func:`td3_updates`: for update ``i``, ``critic_step(i)`` -> (the critics' gradients, their
+    stats (2, S), the batch's observations) and ``critic_adam(i, grads)``; where ``pattern[i]``,
+    ``actor_step(obs)`` on the updated critic -> (the actor's gradients, its loss (S,)), which
+    also moves the critics' targets (eq. 23), ``actor_adam(i, grads)`` and the actor's soft
+    update (eq. 22). Returns the stats and the actor losses summed over the updates."""
+    q_total: torch.Tensor | None = None
+    a_total: torch.Tensor | None = None
+    with torch.no_grad():
+        for i, do_actor in enumerate(pattern):
+            q_grads, q_stats, obs = critic_step(i)
+            critic_adam(i, q_grads)
+            q_total = q_stats if q_total is None else q_total + q_stats
+            if do_actor:
+                a_grads, actor_loss = actor_step(obs)
+                actor_adam(i, a_grads)
+                lerp_(actor_target, actor, tau)
+                a_total = actor_loss if a_total is None else a_total + actor_loss
+    assert q_total is not None, "pattern must hold at least one update"
+    return q_total, a_total
+
+
 def td3_updates(
     actor: list[torch.Tensor],
     actor_target: list[torch.Tensor],
@@ -477,33 +509,20 @@ def td3_updates(
     ``corrections`` (U, 4)) so that nothing leaves the graph: inductor then fuses each Adam
     step with the bf16 casts and soft updates that read its result, and the graph is entered
     once per env step instead of twice per actor update."""
-    static: dict[str, Any] = dict(n_seeds=n_seeds, actor_linear=actor_linear,
-                                  n_critics=n_critics, gamma=gamma, policy_noise=policy_noise,
-                                  noise_clip=noise_clip, lowp=lowp)
-    q_total: torch.Tensor | None = None
-    a_total: torch.Tensor | None = None
-    with torch.no_grad():
-        for i, do_actor in enumerate(pattern):
-            count_(qf_adam[2])
-            obs, actions, rewards, next_obs, terminated = gather(replay, rows[i], n_seeds)
-            noise = None if standard_normal is None else standard_normal[i]
-            y = td_targets(actor_target, qf_target, next_obs, rewards, terminated, noise, **static)
-            grads, stats = critic_loss_grads(qf, obs, actions, y, n_seeds=n_seeds,
-                                             n_critics=n_critics, lowp=lowp)
-            adam_scaled_(qf, grads, qf_adam[0], qf_adam[1], corrections[i, 0],
-                         corrections[i, 1], betas, eps)
-            q_total = stats if q_total is None else q_total + stats
-            if do_actor:
-                a_grads, actor_loss = actor_grads(actor, qf, obs, actor_adam[2], qf_target,
-                                                  actor_linear=actor_linear, n_critics=n_critics,
-                                                  lowp=lowp, tau=tau)  # + eq. 23
-                adam_scaled_(actor, a_grads, actor_adam[0], actor_adam[1], corrections[i, 2],
-                             corrections[i, 3], betas, eps)
-                for t, o in zip(actor_target, actor):  # eq. 22
-                    t.lerp_(o, tau)
-                a_total = actor_loss if a_total is None else a_total + actor_loss
-    assert q_total is not None, "pattern must hold at least one update"
-    return q_total, a_total
+    critic = functools.partial(critic_grads, n_seeds=n_seeds, actor_linear=actor_linear,
+                               n_critics=n_critics, gamma=gamma, policy_noise=policy_noise,
+                               noise_clip=noise_clip, lowp=lowp)
+    return _update_loop(
+        pattern,
+        lambda i: critic(actor_target, qf, qf_target, replay, rows[i],
+                         None if standard_normal is None else standard_normal[i], qf_adam[2]),
+        lambda i, g: adam_scaled_(qf, g, qf_adam[0], qf_adam[1], corrections[i, 0],
+                                  corrections[i, 1], betas, eps),
+        lambda obs: actor_grads(actor, qf, obs, actor_adam[2], qf_target, actor_linear=actor_linear,
+                                n_critics=n_critics, lowp=lowp, tau=tau),
+        lambda i, g: adam_scaled_(actor, g, actor_adam[0], actor_adam[1], corrections[i, 2],
+                                  corrections[i, 3], betas, eps),
+        actor, actor_target, tau)
 
 
 def td3_steps(
@@ -570,22 +589,14 @@ def td3_steps(
     ag: Callable[..., Any] = (compiled(actor_grads, cpp_wrapper, **actor_static) if compile_grads
                               else functools.partial(actor_grads, **actor_static))
     replay = list(replay)
-    q_total: torch.Tensor | None = None
-    a_total: torch.Tensor | None = None
-    with torch.no_grad():
-        for i, do_actor in enumerate(pattern):
-            noise = None if standard_normal is None else standard_normal[i]
-            q_grads, q_stats, obs = cg(actor_target, qf, qf_target, replay, rows[i], noise,
-                                       qf_adam[2])
-            adam_(qf, q_grads, *qf_adam, lr=critic_lr, fused=fused_adam, count=False)
-            q_total = q_stats if q_total is None else q_total + q_stats
-            if do_actor:
-                a_grads, actor_loss = ag(actor, qf, obs, actor_adam[2], qf_target)  # + eq. 23
-                adam_(actor, a_grads, *actor_adam, lr=actor_lr, fused=fused_adam, count=False)
-                lerp_(actor_target, actor, tau)  # eq. 22
-                a_total = actor_loss if a_total is None else a_total + actor_loss
-    assert q_total is not None, "pattern must hold at least one update"
-    return q_total, a_total
+    return _update_loop(
+        pattern,
+        lambda i: cg(actor_target, qf, qf_target, replay, rows[i],
+                     None if standard_normal is None else standard_normal[i], qf_adam[2]),
+        lambda i, g: adam_(qf, g, *qf_adam, lr=critic_lr, fused=fused_adam, count=False),
+        lambda obs: ag(actor, qf, obs, actor_adam[2], qf_target),
+        lambda i, g: adam_(actor, g, *actor_adam, lr=actor_lr, fused=fused_adam, count=False),
+        actor, actor_target, tau)
 
 
 def bc_step(

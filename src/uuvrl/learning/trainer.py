@@ -17,6 +17,8 @@ resumed from its checkpoint writes the same numbers as a straight run (``tests/t
 from __future__ import annotations
 
 import csv
+import ctypes
+import ctypes.util
 import dataclasses
 import math
 import os
@@ -56,7 +58,8 @@ CHECKPOINT_FILE = "checkpoint.safetensors"
 RESUMABLE_KEYS = (
     "train.episodes", "train.checkpoint_every", "train.progress_bar", "train.tensorboard",
     "train.torch_threads", "train.sim_threads", "train.flush_denormal", "algo.fused_adam",
-    "algo.fast_update", "algo.compile", "algo.matmul_dtype",
+    "algo.fast_update", "algo.compile", "algo.matmul_dtype", "algo.compile_cpp_wrapper",
+    "algo.compile_whole_update", "train.keep_freed_memory",
 )
 """Config keys a resumed run may change (everything else must match the checkpoint)."""
 
@@ -109,8 +112,32 @@ def append_csv(path: Path, rec: EpisodeRecord) -> None:
         csv.writer(fh).writerow(row)
 
 
+M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3
+"""glibc's ``mallopt`` parameters (``<malloc.h>``)."""
+MMAP_THRESHOLD_MAX = 32 * 2**20
+"""The largest mmap threshold glibc accepts on 64-bit Linux."""
+
+
+def keep_freed_memory() -> bool:
+    """Ask glibc's malloc to keep freed memory in the process: allocations up to 32 MiB come
+    from the heap (not fresh ``mmap``s) and the heap is never trimmed back to the system. Each
+    compiled update allocates its buffers anew; with glibc's defaults many of them arrived as
+    fresh pages, each a page fault on first touch (a paper-preset run spent 14 % of its time in
+    the kernel, docs/speed.md). Process-wide and not undone. Returns whether it applied (False
+    where the C library has no ``mallopt``: macOS, Windows)."""
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        mallopt = libc.mallopt
+    except (OSError, AttributeError):
+        return False
+    mallopt.argtypes, mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
+    return bool(mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD_MAX)) and bool(
+        mallopt(M_TRIM_THRESHOLD, 2**31 - 1))
+
+
 def set_process_threads(cfg: Config) -> None:
-    """Thread counts and denormal flushing of this process (``train.*``; see docs/speed.md).
+    """Thread counts, denormal flushing and the allocator setting of this process (``train.*``;
+    see docs/speed.md and :func:`keep_freed_memory`).
 
     With ``sim_threads`` 1 Numba is left alone: the training env steps one vehicle with the
     serial kernel, and ``numba.set_num_threads`` would start Numba's OpenMP pool, whose idle
@@ -128,6 +155,8 @@ def set_process_threads(cfg: Config) -> None:
             "OMP_WAIT_POLICY=ACTIVE; otherwise keep train.torch_threads=1.",
             RuntimeWarning, stacklevel=2)
     torch.set_flush_denormal(cfg.train.flush_denormal)
+    if cfg.train.keep_freed_memory:
+        keep_freed_memory()
 
 
 def export_run(actor: Actor, env: gymnasium.Env, cfg: Config, run_dir: Path, episodes: int,
