@@ -292,3 +292,29 @@ def test_process_threads_keep_numba_idle_and_torch_at_its_setting() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
                          check=True).stdout.strip()
     assert out.startswith("(1, False, 0) 2 ['train.torch_threads=2 with OMP_WAIT_POLICY=PASSIVE']"), out
+
+
+def test_keep_freed_memory_applies_on_glibc_and_follows_its_switch(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """glibc takes both mallopt settings; a C library without mallopt is reported, not an error;
+    set_process_threads applies the setting only when train.keep_freed_memory asks for it."""
+    import ctypes
+    import platform
+
+    from uuvrl.learning import trainer
+    from uuvrl.learning.config import config_from_dict
+
+    if platform.system() == "Linux" and platform.libc_ver()[0] == "glibc":
+        assert trainer.keep_freed_memory() is True
+
+    def no_libc(*_: object, **__: object) -> None:
+        raise OSError("no C library here")
+
+    with monkeypatch.context() as m:
+        m.setattr(ctypes, "CDLL", no_libc)
+        assert trainer.keep_freed_memory() is False
+    calls: list[int] = []
+    monkeypatch.setattr(trainer, "keep_freed_memory", lambda: calls.append(1) or True)
+    trainer.set_process_threads(config_from_dict({"train": {"keep_freed_memory": False}}))
+    assert calls == []
+    trainer.set_process_threads(config_from_dict({"train": {"keep_freed_memory": True}}))
+    assert calls == [1]

@@ -197,14 +197,8 @@ def adam_(
         )
         return
     step = steps[0]
-    bias_correction1 = 1.0 - beta1**step
-    bias_correction2_sqrt = (1.0 - beta2**step).sqrt()
-    step_size = lr / bias_correction1
-    for p, g, m, v in zip(params, grads, exp_avgs, exp_avg_sqs):
-        m.lerp_(g, 1.0 - beta1)
-        v.mul_(beta2).addcmul_(g, g, value=1.0 - beta2)
-        denom = (v.sqrt() / bias_correction2_sqrt).add_(eps)
-        p.sub_(step_size * m / denom)
+    adam_scaled_(params, grads, exp_avgs, exp_avg_sqs, lr / (1.0 - beta1**step),
+                 (1.0 - beta2**step).rsqrt(), betas, eps)
 
 
 def count_(steps: Sequence[torch.Tensor]) -> None:
