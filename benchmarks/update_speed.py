@@ -5,9 +5,11 @@ this times only the updates (``TD3.train``), so that variants that differ by a f
 be told apart: each round times every variant at one update per call (the benchmark's setting)
 and at four (the paper presets' ``updates_per_step``), the median of many calls each, and the
 rounds alternate; ``--seeds S`` times an S-seed batch instead (``seeds.SeedBatchAgent``, the
-time per call of all seeds). The replay holds ``--rows`` random transitions (default: the presets' full
-120,000-row buffer, whose gathers miss the caches as in a preset run). Paper networks, batch
-100, bf16 products where the CPU has them, one thread.
+time per call of all seeds). The replay holds ``--rows`` random transitions (default: the
+presets' full 120,000-row buffer, whose gathers miss the caches as in a preset run). Paper
+networks, batch 100, bf16 products where the CPU has them, one thread, and glibc's malloc set as
+the trainer sets it (``train.keep_freed_memory``; ``--glibc-defaults`` leaves it alone: the
+4-update graph then ran into page faults in some processes and not in others).
 
     python benchmarks/update_speed.py [--rounds 3] [--rows 120000] [--seeds 1]
                                       [--json results/bench/update_speed.json]
@@ -34,6 +36,7 @@ from uuvrl.io import write_json
 from uuvrl.learning.config import AlgoConfig
 from uuvrl.learning.replay import ReplayBuffer
 from uuvrl.learning.td3 import TD3
+from uuvrl.learning.trainer import keep_freed_memory
 
 VARIANTS: dict[str, tuple[dict[str, Any], bool]] = {
     "two gradient graphs, torch's fused Adam between": ({"compile_whole_update": False}, False),
@@ -62,9 +65,13 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=1,
                     help="train this many seeds as one batch (seeds.SeedBatchAgent), each with "
                          "its own --rows replay")
+    ap.add_argument("--glibc-defaults", action="store_true",
+                    help="leave glibc's malloc at its defaults instead of what the trainer sets "
+                         "by default (train.keep_freed_memory)")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
     process_settings()
+    kept = False if args.glibc_defaults else keep_freed_memory()
     base = AlgoConfig(name="td3", actor_hidden=tuple(ACTOR), critic_hidden=tuple(CRITIC),
                       batch_size=100, buffer_size=args.rows, m_min=0, compile=True)
     if args.seeds > 1:
@@ -129,7 +136,8 @@ def main() -> None:
     if args.json:
         write_json(args.json, {
             "command": " ".join([Path(sys.executable).name, *sys.argv]),
-            "rows": args.rows, "seeds": args.seeds, "torch": torch.__version__,
+            "rows": args.rows, "seeds": args.seeds, "keep_freed_memory": kept,
+            "torch": torch.__version__,
             "ms_per_update": {k: {str(n): {"median": med[k][n], "rounds": ms[k][n]} for n in v}
                               for k, v in ms.items()},
             "minor_page_faults_per_update": {k: {str(n): v[n] for n in v}
