@@ -17,13 +17,14 @@ explicit tensor products:
   operands are rounded to bf16, products accumulate in float32 inside oneDNN, and everything
   else (first and last layers, targets, losses, gradient sums, Adam, master weights) stays
   float32;
-- :func:`compiled` wraps the two gradient functions (:func:`critic_grads`, which also gathers
-  the mini-batch, and :func:`actor_grads`) in ``torch.compile`` (inductor's C++ backend and,
-  by default, its C++ wrapper), cached per process by their static settings. Inside them also
-  run the small in-place updates that are a loop of ops per parameter when eager: Adam's step
-  counts and the critics' soft target update. Adam itself (torch's fused kernel, which
-  inductor cannot take) and the actor's soft update (it follows the actor's Adam step) stay
-  eager.
+- :func:`compiled` wraps them in ``torch.compile`` (inductor's C++ backend and, by default,
+  its C++ wrapper), cached per process by their static settings: by default all of an env
+  step's updates as one graph (:func:`td3_updates`, Adam written out in torch ops with its bias
+  corrections passed in, :func:`adam_scaled_`), or else the two gradient functions
+  (:func:`critic_grads`, which also gathers the mini-batch, and :func:`actor_grads`, each also
+  running Adam's step counts and the critics' soft target update) with torch's fused Adam
+  (which inductor cannot take) eager between them. :func:`_update_loop` is the one TD3 schedule
+  both follow.
 
 ``tests/test_fast_path.py`` checks that one fast update equals one reference update on a fixed
 batch (float32 to 1e-5; bf16 to a looser tolerance, with float32 targets and accumulators).
@@ -326,53 +327,6 @@ def gather(replay: Sequence[torch.Tensor], rows: torch.Tensor, n_seeds: int) -> 
     return [t.index_select(0, rows).view(n_seeds, -1, *t.shape[1:]) for t in replay]
 
 
-def td_targets(
-    actor_target: list[torch.Tensor],
-    qf_target: list[torch.Tensor],
-    next_obs: torch.Tensor,
-    rewards: torch.Tensor,
-    terminated: torch.Tensor,
-    standard_normal: torch.Tensor | None,
-    *,
-    n_seeds: int,
-    actor_linear: bool,
-    n_critics: int,
-    gamma: float,
-    policy_noise: float,
-    noise_clip: float,
-    lowp: bool,
-) -> torch.Tensor:
-    """Eq. 15-16 for S seeds: ``y = r + gamma (1 - terminated) min_j Q'_j(s', F')`` (S, B) from
-    next_obs (S, B, d), rewards and terminated (S, B), ``standard_normal`` (S, B, a) or None (no
-    smoothing). Float32 whatever ``lowp`` (its products' outputs are float32)."""
-    batch = next_obs.shape[1]
-    next_a = torch.tanh(mlp_forward(next_obs, as_layers(actor_target, actor_linear), lowp)[0])
-    if standard_normal is not None:
-        noise = (standard_normal * policy_noise).clamp(-noise_clip, noise_clip)
-        next_a = (next_a + noise).clamp(-1.0, 1.0)
-    q_next = mlp_forward(_critic_input(next_obs, next_a, n_critics), as_layers(qf_target, False),
-                         lowp)[0]
-    q_next = q_next.view(n_seeds, n_critics, batch).min(dim=1).values
-    return rewards + gamma * (1.0 - terminated) * q_next
-
-
-def critic_loss_grads(
-    qf: list[torch.Tensor], obs: torch.Tensor, actions: torch.Tensor, y: torch.Tensor, *,
-    n_seeds: int, n_critics: int, lowp: bool,
-) -> tuple[list[torch.Tensor], torch.Tensor]:
-    """Eq. 17-20 for S seeds: (gradients of ``qf`` (flat) of the sum over seeds and critics of
-    ``mean_B (q_j - y)^2``, stats (2, S): each seed's critic loss and mean Q_1)."""
-    batch = obs.shape[1]
-    q_layers = as_layers(qf, False)
-    q, saved = mlp_forward(_critic_input(obs, actions, n_critics), q_layers, lowp)
-    td = q.view(n_seeds, n_critics, batch) - y[:, None]
-    qf_loss = td.square().mean(dim=-1).sum(dim=-1)  # (S,): each seed's own loss
-    mean_q = q.view(n_seeds, n_critics, batch)[:, 0].mean(dim=-1)
-    # d/dq of sum_j mean_B (q_j - y)^2
-    grads, _ = mlp_backward((2.0 / batch) * td.reshape(-1, batch, 1), saved, q_layers)
-    return as_flat(grads, False), torch.stack([qf_loss, mean_q])
-
-
 def critic_grads(
     actor_target: list[torch.Tensor],
     qf: list[torch.Tensor],
@@ -394,16 +348,28 @@ def critic_grads(
     loss and mean Q_1, the batch's observations (S, B, d) for the actor step). Pure but for
     one side effect: the critics' Adam step counts ``qf_steps`` + 1 (:func:`count_`, for the
     Adam step that follows). The batch is gathered here (:func:`gather`: inside the compiled
-    graph when compiled); ``standard_normal`` (S, B, a) or None (no smoothing)."""
+    graph when compiled); ``standard_normal`` (S, B, a) or None (no smoothing). The TD target is
+    float32 whatever ``lowp`` (its products' outputs are float32)."""
     with torch.no_grad():
         count_(qf_steps)
         obs, actions, rewards, next_obs, terminated = gather(replay, rows, n_seeds)
-        y = td_targets(actor_target, qf_target, next_obs, rewards, terminated, standard_normal,
-                       n_seeds=n_seeds, actor_linear=actor_linear, n_critics=n_critics,
-                       gamma=gamma, policy_noise=policy_noise, noise_clip=noise_clip, lowp=lowp)
-        grads, stats = critic_loss_grads(qf, obs, actions, y, n_seeds=n_seeds,
-                                         n_critics=n_critics, lowp=lowp)
-    return grads, stats, obs
+        batch = obs.shape[1]
+        next_a = torch.tanh(mlp_forward(next_obs, as_layers(actor_target, actor_linear), lowp)[0])
+        if standard_normal is not None:
+            noise = (standard_normal * policy_noise).clamp(-noise_clip, noise_clip)
+            next_a = (next_a + noise).clamp(-1.0, 1.0)
+        qt_layers = as_layers(qf_target, False)
+        q_next = mlp_forward(_critic_input(next_obs, next_a, n_critics), qt_layers, lowp)[0]
+        q_next = q_next.view(n_seeds, n_critics, batch).min(dim=1).values
+        y = rewards + gamma * (1.0 - terminated) * q_next  # (S, B)
+        # d/dq of sum_j mean_B (q_j - y)^2
+        q_layers = as_layers(qf, False)
+        q, saved = mlp_forward(_critic_input(obs, actions, n_critics), q_layers, lowp)
+        td = q.view(n_seeds, n_critics, batch) - y[:, None]
+        qf_loss = td.square().mean(dim=-1).sum(dim=-1)  # (S,): each seed's own loss
+        mean_q = q.view(n_seeds, n_critics, batch)[:, 0].mean(dim=-1)
+        grads, _ = mlp_backward((2.0 / batch) * td.reshape(-1, batch, 1), saved, q_layers)
+    return as_flat(grads, False), torch.stack([qf_loss, mean_q]), obs
 
 
 def actor_grads(
