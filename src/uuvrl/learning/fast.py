@@ -171,6 +171,10 @@ def mlp_backward(
 
 
 # ---- Adam ------------------------------------------------------------------------------------
+ADAM_BETAS, ADAM_EPS = (0.9, 0.999), 1e-8
+"""torch.optim.Adam's defaults, with which ``td3.make_adam`` builds the optimisers."""
+
+
 def adam_(
     params: Sequence[torch.Tensor],
     grads: Sequence[torch.Tensor],
@@ -179,8 +183,8 @@ def adam_(
     steps: Sequence[torch.Tensor],
     lr: float,
     fused: bool,
-    betas: tuple[float, float] = (0.9, 0.999),
-    eps: float = 1e-8,
+    betas: tuple[float, float] = ADAM_BETAS,
+    eps: float = ADAM_EPS,
     count: bool = True,
 ) -> None:
     """torch's Adam (no weight decay, no amsgrad) in place, with the optimiser's state tensors;
@@ -216,15 +220,14 @@ def adam_scaled_(
     exp_avg_sqs: Sequence[torch.Tensor],
     step_size: torch.Tensor,
     inv_bias_correction2_sqrt: torch.Tensor,
-    betas: tuple[float, float] = (0.9, 0.999),
-    eps: float = 1e-8,
+    betas: tuple[float, float] = ADAM_BETAS,
+    eps: float = ADAM_EPS,
 ) -> None:
     """torch's Adam formula in place (no weight decay, no amsgrad) with its bias corrections
     given as 0-d tensors, ``step_size = lr / (1 - beta1^t)`` and ``1 / sqrt(1 - beta2^t)``
     (:func:`adam_corrections`): traceable, so inside a compiled graph it fuses with what reads
     the new parameters next, and nothing is computed per element but the update itself (one
-    division: the second correction multiplies, ~5 % faster than dividing). The step counts
-    are left to :func:`count_`."""
+    division: the second correction multiplies). The step counts are left to :func:`count_`."""
     beta1, beta2 = betas
     for p, g, m, v in zip(params, grads, exp_avgs, exp_avg_sqs):
         m.lerp_(g, 1.0 - beta1)
@@ -234,7 +237,7 @@ def adam_scaled_(
 
 def adam_corrections(
     qf_step: int, actor_step: int, pattern: Sequence[bool], critic_lr: float, actor_lr: float,
-    betas: tuple[float, float] = (0.9, 0.999),
+    betas: tuple[float, float] = ADAM_BETAS,
 ) -> torch.Tensor:
     """(U, 4) float32: for each update of ``pattern`` (True: it trains the actor) the critics'
     ``lr / (1 - beta1^t)``, ``1 / sqrt(1 - beta2^t)`` and the actor's (its last ones repeated where
@@ -534,7 +537,7 @@ def td3_steps(
         static: dict[str, Any] = dict(
             pattern=tuple(pattern), n_seeds=n_seeds, actor_linear=actor_linear,
             n_critics=n_critics, gamma=gamma, policy_noise=policy_noise, noise_clip=noise_clip,
-            tau=tau, betas=(0.9, 0.999), eps=1e-8, lowp=lowp)
+            tau=tau, betas=ADAM_BETAS, eps=ADAM_EPS, lowp=lowp)
         fn: Callable[..., Any] = (compiled(td3_updates, cpp_wrapper, **static) if compile_grads
                                   else functools.partial(td3_updates, **static))
         return fn(actor, actor_target, qf, qf_target, actor_adam, qf_adam, list(replay),
