@@ -247,6 +247,27 @@ def test_compile_auto_follows_the_planned_number_of_updates() -> None:
     assert forced.resolved_algo().compile is True
 
 
+def test_compiled_graphs_are_kept_per_thread_count() -> None:
+    """Inductor builds the thread count into its kernels: a graph compiled on one thread must
+    not serve a call on two (it ran the update's elementwise kernels on one thread)."""
+    from uuvrl.learning import fast
+
+    def scale(x: torch.Tensor, *, k: float) -> torch.Tensor:
+        return x * k
+
+    before = torch.get_num_threads()
+    try:
+        torch.set_num_threads(1)
+        one = fast.compiled(scale, k=2.0)
+        assert fast.compiled(scale, k=2.0) is one
+        assert fast.compiled(scale, k=3.0) is not one
+        torch.set_num_threads(2)
+        two = fast.compiled(scale, k=2.0)
+        assert two is not one and fast.compiled(scale, k=2.0) is two
+    finally:
+        torch.set_num_threads(before)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("cpp_wrapper,whole", [(False, False), (True, False), (True, True)])
 def test_compiled_update_equals_reference_update(cpp_wrapper: bool, whole: bool) -> None:

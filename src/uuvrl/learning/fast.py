@@ -275,12 +275,21 @@ def adam_state(optimizer: torch.optim.Optimizer, params: Sequence[torch.Tensor])
 
 
 # ---- compile cache ---------------------------------------------------------------------------
-@functools.cache
 def compiled(fn: Callable[..., Any], cpp_wrapper: bool = False, **static: Any) -> Callable[..., Any]:
-    """``torch.compile(functools.partial(fn, **static))``, once per process and settings
-    (inductor also caches the generated code on disk, so a second process compiles faster).
-    ``cpp_wrapper``: inductor calls its kernels from generated C++ instead of Python (fewer
-    Python calls per update; the first compile took as long here)."""
+    """``torch.compile(functools.partial(fn, **static))``, once per process, settings and torch
+    thread count (inductor also caches the generated code on disk, so a second process compiles
+    faster). ``cpp_wrapper``: inductor calls its kernels from generated C++ instead of Python
+    (fewer Python calls per update; the first compile took as long here).
+
+    The thread count is part of the key because inductor builds it into the kernels (their
+    OpenMP loops): a graph compiled on one thread and then called on two runs its elementwise
+    kernels on one (each count gets its own compile object, and Dynamo guards its cache
+    entries on that object's backend, so the count's own graph is the one called)."""
+    return _compiled(fn, cpp_wrapper, torch.get_num_threads(), **static)
+
+
+@functools.cache
+def _compiled(fn: Callable[..., Any], cpp_wrapper: bool, threads: int, **static: Any) -> Callable[..., Any]:
     import torch._inductor.inductor_prims  # registers prims.inductor_force_stride_order (row_major)
 
     options: dict[str, Any] | None = {"cpp_wrapper": True} if cpp_wrapper else None
