@@ -247,6 +247,78 @@ def test_compile_auto_follows_the_planned_number_of_updates() -> None:
     assert forced.resolved_algo().compile is True
 
 
+@pytest.mark.parametrize("kw", [{"compile_whole_update": True},
+                                {"compile_whole_update": True, "name": "ddpg", "twin_critics": False,
+                                 "target_smoothing": False, "policy_delay": 1}])
+def test_actions_computed_in_the_update_equal_a_separate_forward_pass(kw: dict[str, object]) -> None:
+    """The one-graph update, given the next observation, returns the updated actor's actions for
+    it: act() on that same tensor uses them (and the exploration draw that follows is the one a
+    separate forward pass would get); another tensor, or a second call, runs the forward pass."""
+    import dataclasses
+
+    _, fst = pair(**kw)
+    plain = TD3(OBS, ACT, dataclasses.replace(fst.cfg, act_in_update=False), seed=3)
+    rb_a, rb_b = filled_replay(), filled_replay()
+    nxt = torch.randn(1, OBS, generator=torch.Generator().manual_seed(9))
+    fst.train(rb_a, 1, next_obs=nxt)
+    plain.train(rb_b, 1, next_obs=nxt)
+    assert fst._prepared is not None and fst._prepared[0] is nxt and plain._prepared is None
+    prepared = fst._prepared[1]
+    assert fst.act(nxt, explore=False) is prepared  # used, not recomputed
+    torch.testing.assert_close(prepared, plain.act(nxt, explore=False), rtol=0, atol=1e-6)
+    for n in (1, 2, 1):
+        fst.train(rb_a, n, next_obs=nxt)
+        plain.train(rb_b, n, next_obs=nxt)
+        assert fst._prepared is not None and fst._prepared[0] is nxt and plain._prepared is None
+        a, b = fst.act(nxt, explore=True), plain.act(nxt, explore=True)
+        torch.testing.assert_close(a, b, rtol=0, atol=1e-6)
+        assert fst._prepared is None  # used once
+    fst.train(rb_a, 1, next_obs=nxt)
+    plain.train(rb_b, 1)
+    assert fst._prepared is not None
+    prepared = fst._prepared[1]
+    other = nxt.clone()  # equal values, another tensor: not the one the update was given
+    out = fst.act(other, explore=False)
+    assert out is not prepared and fst._prepared is None
+    torch.testing.assert_close(out, plain.act(other, explore=False), rtol=0, atol=1e-6)
+    for name, t in state(fst).items():
+        torch.testing.assert_close(t, state(plain)[name], msg=name)
+
+
+def test_trainer_acts_with_the_update_s_actions_and_learns_the_same() -> None:
+    """A run whose updates compute the next action gives the run of separate forward passes."""
+    import tempfile
+
+    from uuvrl.learning.config import apply_overrides, config_from_dict
+    from uuvrl.learning.trainer import Trainer
+
+    base = config_from_dict({
+        "env": {"task": "task1", "scenario": "random", "max_steps": 60},
+        "algo": {"name": "td3", "actor_hidden": [32, 24], "critic_hidden": [40, 30],
+                 "batch_size": 32, "warmup_steps": 60, "compile": False,
+                 "compile_whole_update": True, "matmul_dtype": "float32"},
+        "train": {"episodes": 4, "progress_bar": False, "tensorboard": False,
+                  "checkpoint_every": 0},
+    })
+    def run(on: bool) -> tuple[list[tuple[float, float]], int]:
+        with tempfile.TemporaryDirectory() as tmp:
+            tr = Trainer(apply_overrides(base, [f"algo.act_in_update={str(on).lower()}"]), tmp)
+            td3, used = tr.agent.td3, []
+            act = td3.act
+
+            def counting_act(obs: torch.Tensor, explore: bool) -> torch.Tensor:
+                used.append(td3._prepared is not None and td3._prepared[0] is obs)
+                return act(obs, explore)
+
+            td3.act = counting_act  # type: ignore[method-assign]
+            return [(r.episode_return, r.critic_loss) for r in tr.run()], sum(used)
+
+    (with_graph, n_used), (separate, n_none) = run(True), run(False)
+    assert n_used == 3 * 59 and n_none == 0  # every RL step but each episode's first
+    np_with, np_sep = torch.tensor(with_graph), torch.tensor(separate)
+    torch.testing.assert_close(np_with, np_sep, rtol=1e-4, atol=1e-5, equal_nan=True)
+
+
 def test_compiled_graphs_are_kept_per_thread_count() -> None:
     """Inductor builds the thread count into its kernels: a graph compiled on one thread must
     not serve a call on two (it ran the update's elementwise kernels on one thread)."""
@@ -273,12 +345,17 @@ def test_compiled_graphs_are_kept_per_thread_count() -> None:
 def test_compiled_update_equals_reference_update(cpp_wrapper: bool, whole: bool) -> None:
     ref, fst = pair(compile=True, compile_cpp_wrapper=cpp_wrapper, compile_whole_update=whole)
     rb_ref, rb_fst = filled_replay(), filled_replay()
+    nxt = torch.randn(3, OBS)
     for n in (1, 4):
         ref.train(rb_ref, n)
-        fst.train(rb_fst, n)
+        fst.train(rb_fst, n, next_obs=nxt)
     a, b = state(ref), state(fst)
     for k in a:
         torch.testing.assert_close(b[k], a[k], rtol=1e-4, atol=1e-5, msg=k)
+    # the one graph also computed the next actions (the actor's, in float32)
+    assert (fst._prepared is not None) == whole
+    torch.testing.assert_close(fst.act(nxt, explore=False), ref.act(nxt, explore=False),
+                               rtol=1e-4, atol=1e-5)
 
 
 def test_fast_path_follows_optimiser_state_replaced_by_a_load() -> None:

@@ -111,6 +111,10 @@ class AlgoConfig:
         None, "each env step's updates as one function, Adam inside in torch ops: one graph "
         "when compiled (false: two gradient graphs, torch's fused Adam between); null = as compile"
     )
+    act_in_update: bool = _f(
+        True, "the one-graph update also computes the next env step's action (float32, the "
+        "actor just updated, still in cache) instead of a separate forward pass (same actions)"
+    )
     matmul_dtype: Literal["float32", "bfloat16", "auto"] = _f(
         "auto", "fast update's hidden products: auto = bf16 where the CPU has AMX/AVX512-BF16"
     )

@@ -462,6 +462,7 @@ def td3_updates(
     rows: list[torch.Tensor],
     standard_normal: list[torch.Tensor] | None,
     corrections: torch.Tensor,
+    act_obs: torch.Tensor | None = None,
     *,
     pattern: tuple[bool, ...],
     n_seeds: int,
@@ -474,17 +475,18 @@ def td3_updates(
     betas: tuple[float, float],
     eps: float,
     lowp: bool,
-) -> tuple[torch.Tensor, torch.Tensor | None]:
+) -> tuple[torch.Tensor, torch.Tensor | None, torch.Tensor | None]:
     """Every update of ``pattern`` in one function (one compiled graph under
     :func:`compiled`): the maths of :func:`td3_steps`' loop, with Adam written out
     (:func:`adam_scaled_`, its bias corrections from :func:`adam_corrections` in
     ``corrections`` (U, 4)) so that nothing leaves the graph: inductor then fuses each Adam
     step with the bf16 casts and soft updates that read its result, and the graph is entered
-    once per env step instead of twice per actor update."""
+    once per env step instead of twice per actor update. With ``act_obs`` (S, N, d) it also
+    returns the updated actor's actions for it (:func:`policy_mean`), else None."""
     critic = functools.partial(critic_grads, n_seeds=n_seeds, actor_linear=actor_linear,
                                n_critics=n_critics, gamma=gamma, policy_noise=policy_noise,
                                noise_clip=noise_clip, lowp=lowp)
-    return _update_loop(
+    q_total, a_total = _update_loop(
         pattern,
         lambda i: critic(actor_target, qf, qf_target, replay, rows[i],
                          None if standard_normal is None else standard_normal[i], qf_adam[2]),
@@ -495,6 +497,14 @@ def td3_updates(
         lambda i, g: adam_scaled_(actor, g, actor_adam[0], actor_adam[1], corrections[i, 2],
                                   corrections[i, 3], betas, eps),
         actor, actor_target, tau)
+    return q_total, a_total, None if act_obs is None else policy_mean(actor, act_obs, actor_linear)
+
+
+def policy_mean(actor: list[torch.Tensor], obs: torch.Tensor, actor_linear: bool) -> torch.Tensor:
+    """The actor's action ``tanh(pi(s))`` (S, N, a) for obs (S, N, d), in float32 whatever the
+    update's ``lowp`` (these are the actions the agent acts with, as ``TD3.act`` computes them)."""
+    with torch.no_grad():
+        return torch.tanh(mlp_forward(obs, as_layers(actor, actor_linear))[0])
 
 
 def td3_steps(
@@ -523,7 +533,8 @@ def td3_steps(
     compile_grads: bool = False,
     cpp_wrapper: bool = False,
     whole_graph: bool = False,
-) -> tuple[torch.Tensor, torch.Tensor | None]:
+    act_obs: torch.Tensor | None = None,
+) -> tuple[torch.Tensor, torch.Tensor | None, torch.Tensor | None]:
     """``len(pattern)`` TD3 updates in place (the maths of ``TD3.update``, eq. 15-23) for S
     seeds at once, sampling inside. Update ``i`` trains on the mini-batch at ``rows[i]``
     (S * B,) of the flattened ``replay`` buffers (obs, actions, rewards, next_obs, terminated),
@@ -538,8 +549,10 @@ def td3_steps(
     functions run compiled (:func:`compiled`, with ``cpp_wrapper``). ``whole_graph``: instead,
     every update of ``pattern`` runs in :func:`td3_updates` (one compiled graph with
     ``compile_grads``, Adam in torch ops). Returns the statistics
-    summed over the updates: (critic loss, mean Q_1) as (2, S), and the actor loss (S,) or None
-    when no update trained the actor."""
+    summed over the updates: (critic loss, mean Q_1) as (2, S), the actor loss (S,) or None
+    when no update trained the actor, and with ``act_obs`` (S, N, d) the updated actor's
+    actions for it (:func:`policy_mean`; inside the one graph, where the actor is still in
+    cache), else None."""
     if whole_graph:
         corrections = adam_corrections(int(qf_adam[2][0].item()), int(actor_adam[2][0].item()),
                                        pattern, critic_lr, actor_lr)
@@ -551,7 +564,7 @@ def td3_steps(
                                   else functools.partial(td3_updates, **static))
         return fn(actor, actor_target, qf, qf_target, actor_adam, qf_adam, list(replay),
                   list(rows), None if standard_normal is None else list(standard_normal),
-                  corrections)
+                  corrections, act_obs)
     shared: dict[str, Any] = dict(actor_linear=actor_linear, n_critics=n_critics, lowp=lowp)
     critic_static: dict[str, Any] = dict(**shared, n_seeds=n_seeds, gamma=gamma,
                                          policy_noise=policy_noise, noise_clip=noise_clip)
@@ -561,7 +574,7 @@ def td3_steps(
     ag: Callable[..., Any] = (compiled(actor_grads, cpp_wrapper, **actor_static) if compile_grads
                               else functools.partial(actor_grads, **actor_static))
     replay = list(replay)
-    return _update_loop(
+    q_total, a_total = _update_loop(
         pattern,
         lambda i: cg(actor_target, qf, qf_target, replay, rows[i],
                      None if standard_normal is None else standard_normal[i], qf_adam[2]),
@@ -569,6 +582,7 @@ def td3_steps(
         lambda obs: ag(actor, qf, obs, actor_adam[2], qf_target),
         lambda i, g: adam_(actor, g, *actor_adam, lr=actor_lr, fused=fused_adam, count=False),
         actor, actor_target, tau)
+    return q_total, a_total, None if act_obs is None else policy_mean(actor, act_obs, actor_linear)
 
 
 def bc_step(

@@ -74,13 +74,14 @@ class ILTD3:
             self.td3.qf_target.load_state_dict(self.td3.qf.state_dict())
         self.switched = True
 
-    def learn_step(self, replay: ReplayBuffer) -> None:
-        """After each env step of the RL phase: ``updates_per_step`` TD3 updates."""
+    def learn_step(self, replay: ReplayBuffer, next_obs: torch.Tensor | None = None) -> None:
+        """After each env step of the RL phase: ``updates_per_step`` TD3 updates (``next_obs``:
+        what :meth:`act` is called with next, see ``TD3.train``)."""
         if self.phase != "rl":
             return
         if not self.switched:
             self.switch_to_rl(replay)
-        self.td3.train(replay, self.cfg.updates_per_step)
+        self.td3.train(replay, self.cfg.updates_per_step, next_obs=next_obs)
 
     def end_episode(self, replay: ReplayBuffer) -> dict[str, float]:
         """BC after an imitation episode; returns the episode's losses (NaN where untrained)."""

@@ -189,7 +189,7 @@ class SeedBatchAgent:
         settings = fast_settings(cfg, pattern, self.n_seeds, False, self.n_critics, self.lowp)
         # row of (seed s, index i) in the flattened buffers: s * capacity + i
         rows = list((idx + self._row_offsets).flatten(1))
-        q_sum, a_sum = fast.td3_steps(
+        q_sum, a_sum, _ = fast.td3_steps(
             self.actor, self.actor_target, self.qf, self.qf_target, self.actor_adam, self.qf_adam,
             self._flat_storage, rows, None if noise is None else list(noise), **settings)
         self._stats[0::2] += q_sum  # rows: critic loss, actor loss, mean Q_1

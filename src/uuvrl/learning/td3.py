@@ -88,6 +88,8 @@ class TD3:
         self._actor_params = list(self.actor.parameters())
         self.lowp = fast.resolve_matmul_dtype(cfg.matmul_dtype)
         """Whether the fast update runs hidden products in bf16 (``algo.matmul_dtype``)."""
+        self._prepared: tuple[torch.Tensor, torch.Tensor] | None = None
+        """(obs, the actor's actions for it) computed by the last update's graph, for :meth:`act`."""
         self._reset_stats()
 
     # ---- acting ------------------------------------------------------------------------
@@ -96,12 +98,17 @@ class TD3:
         """Actions (N, act_dim) in [-1, 1] for obs (N, obs_dim); with ``explore`` add
         N(0, exploration_noise^2) and clip (eq. 12). The actor's layers are applied as the
         module applies them (``F.linear``, ReLU, tanh), without its per-module call overhead:
-        this runs once per env step."""
-        ps = self._actor_params
-        x = obs
-        for i in range(0, len(ps) - 2, 2):
-            x = F.relu(F.linear(x, ps[i], ps[i + 1]))
-        a = torch.tanh(F.linear(x, ps[-2], ps[-1]))
+        this runs once per env step. When the last update was given this very ``obs`` tensor
+        (:meth:`train`'s ``next_obs``), its graph already computed the actions: they are used."""
+        prepared, self._prepared = self._prepared, None
+        if prepared is not None and prepared[0] is obs:
+            a = prepared[1]
+        else:
+            ps = self._actor_params
+            x = obs
+            for i in range(0, len(ps) - 2, 2):
+                x = F.relu(F.linear(x, ps[i], ps[i + 1]))
+            a = torch.tanh(F.linear(x, ps[-2], ps[-1]))
         if explore and self.cfg.exploration_noise > 0:
             a = (a + torch.randn(a.shape, generator=self.generator) * self.cfg.exploration_noise)
             a = a.clamp_(-1.0, 1.0)
@@ -160,13 +167,18 @@ class TD3:
         for online, target in ((self.actor, self.actor_target), (self.qf, self.qf_target)):
             torch._foreach_lerp_(list(target.parameters()), list(online.parameters()), tau)
 
-    def train(self, replay: ReplayBuffer, n_updates: int, critic_only: bool = False) -> None:
+    def train(self, replay: ReplayBuffer, n_updates: int, critic_only: bool = False,
+              next_obs: torch.Tensor | None = None) -> None:
         """``n_updates`` critic updates on fresh mini-batches of ``batch_size`` (the fast path
         when ``algo.fast_update``, else :meth:`update` each time; same draws, same maths).
         ``critic_only``: no actor or soft target updates, and the updates do not count towards
-        the policy delay (IL-TD3's critic warm-up)."""
+        the policy delay (IL-TD3's critic warm-up). ``next_obs`` (N, obs_dim): the observation
+        the agent acts on next; the one-graph fast path (``algo.compile_whole_update``) then
+        computes the updated actor's actions for it inside its graph, and :meth:`act` on that
+        same tensor uses them (``algo.act_in_update``)."""
+        self._prepared = None
         if self.cfg.fast_update:
-            self.train_fast(replay, n_updates, critic_only)
+            self.train_fast(replay, n_updates, critic_only, next_obs)
             return
         for _ in range(n_updates):
             self.update(replay.sample(self.cfg.batch_size), critic_only)
@@ -193,7 +205,8 @@ class TD3:
         self._fast_cache = c
         return c
 
-    def train_fast(self, replay: ReplayBuffer, n_updates: int, critic_only: bool = False) -> None:
+    def train_fast(self, replay: ReplayBuffer, n_updates: int, critic_only: bool = False,
+                   next_obs: torch.Tensor | None = None) -> None:
         """``n_updates`` updates through :func:`uuvrl.learning.fast.td3_steps`: the same index
         and noise draws as :meth:`update` (in the same order), then one call that gathers the
         batches and runs every update (compiled when ``algo.compile``)."""
@@ -209,8 +222,12 @@ class TD3:
         settings = fast_settings(cfg, pattern, 1, True, self.qf.n_critics, self.lowp)
         # one seed: the buffers (capacity, ...) are already the flattened layout, rows = indices
         buffers = (replay.obs, replay.actions, replay.rewards, replay.next_obs, replay.terminated)
-        q_sum, a_sum = fast.td3_steps(actor, actor_target, qf, qf_target, actor_adam, qf_adam,
-                                      buffers, idx, noise or None, **settings)
+        in_graph = next_obs is not None and cfg.act_in_update and settings["whole_graph"]
+        q_sum, a_sum, acts = fast.td3_steps(
+            actor, actor_target, qf, qf_target, actor_adam, qf_adam, buffers, idx, noise or None,
+            act_obs=next_obs[None] if in_graph else None, **settings)  # type: ignore[index]
+        if acts is not None:
+            self._prepared = (next_obs, acts[0])  # type: ignore[assignment]
         n_actor = sum(pattern)
         self._stats[0::2] += q_sum  # rows: critic loss, actor loss, mean Q_1
         if a_sum is not None:
@@ -254,6 +271,7 @@ class TD3:
         return {"n_critic_updates": self.n_critic_updates, "n_actor_updates": self.n_actor_updates}
 
     def load_counters(self, c: dict[str, int]) -> None:
+        self._prepared = None  # a checkpoint replaces the actor
         self.n_critic_updates = int(c["n_critic_updates"])
         self.n_actor_updates = int(c["n_actor_updates"])
 
@@ -287,10 +305,11 @@ class TD3Agent:
             return self.td3.random_actions(obs.shape[0])
         return self.td3.act(obs, explore=True)
 
-    def learn_step(self, replay: ReplayBuffer) -> None:
-        """After each env step: ``updates_per_step`` TD3 updates in the RL phase."""
+    def learn_step(self, replay: ReplayBuffer, next_obs: torch.Tensor | None = None) -> None:
+        """After each env step: ``updates_per_step`` TD3 updates in the RL phase (``next_obs``:
+        what :meth:`act` is called with next, see :meth:`TD3.train`)."""
         if self.phase == "rl":
-            self.td3.train(replay, self.cfg.updates_per_step)
+            self.td3.train(replay, self.cfg.updates_per_step, next_obs=next_obs)
 
     def end_episode(self, replay: ReplayBuffer) -> dict[str, float]:
         """Per-episode statistics (NaN where a quantity was not trained)."""

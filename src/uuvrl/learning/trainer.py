@@ -59,7 +59,7 @@ RESUMABLE_KEYS = (
     "train.episodes", "train.checkpoint_every", "train.progress_bar", "train.tensorboard",
     "train.torch_threads", "train.sim_threads", "train.flush_denormal", "algo.fused_adam",
     "algo.fast_update", "algo.compile", "algo.matmul_dtype", "algo.compile_cpp_wrapper",
-    "algo.compile_whole_update", "train.keep_freed_memory",
+    "algo.compile_whole_update", "algo.act_in_update", "train.keep_freed_memory",
 )
 """Config keys a resumed run may change (everything else must match the checkpoint)."""
 
@@ -273,18 +273,22 @@ class Trainer:
             self.expert.reset(1)
         ret = 0.0
         steps = 0
+        obs_t = torch.from_numpy(np.asarray(obs, np.float32))[None]
         while True:
             if use_expert:
                 action = self.expert.act(obs[None], batch_info(info))[0]  # type: ignore[union-attr]
             else:
-                action = agent.act(torch.from_numpy(np.asarray(obs, np.float32))[None])[0].numpy()
+                action = agent.act(obs_t)[0].numpy()
             next_obs, reward, terminated, truncated, info = env.step(action)
             replay.add(obs, action, float(reward), next_obs, bool(terminated))
-            agent.learn_step(replay)
+            done = terminated or truncated
+            # the tensor acted on next, handed to the update (whose graph may compute the action)
+            obs_t = torch.from_numpy(np.asarray(next_obs, np.float32))[None]
+            agent.learn_step(replay, None if done else obs_t)
             ret += float(reward)
             steps += 1
             obs = next_obs
-            if terminated or truncated:
+            if done:
                 break
         return phase, ret, steps
 
