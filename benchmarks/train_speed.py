@@ -55,7 +55,8 @@ LEVERS: dict[str, list[str]] = {
     "+ torch.compile (inductor's Python wrapper)": [
         "algo.compile=true", "algo.matmul_dtype=auto", "algo.compile_cpp_wrapper=false"],
     "+ inductor's C++ wrapper": ["algo.compile=true", "algo.compile_whole_update=false"],
-    "+ each step's updates as one graph (the default fast path)": ["algo.compile=true"],
+    "+ each step's updates as one graph": ["algo.compile=true", "algo.act_in_update=false"],
+    "+ the next action computed in that graph (the default fast path)": ["algo.compile=true"],
 }
 """Our variants, each adding one lever to the one above (config overrides)."""
 TWO_THREADS = {"fast path, 2 torch threads": ["algo.compile=true", "train.torch_threads=2"]}
@@ -269,6 +270,10 @@ def main() -> None:
     if two in med and SB3_TWO_THREADS in med:
         out["ratio_two_threads"] = med[two] / med[SB3_TWO_THREADS]
         print(f"  2 threads each: fast path / SB3 = {out['ratio_two_threads']:.2f}x")
+    if two in med and "Stable-Baselines3 TD3" in med:
+        out["ratio_two_threads_to_sb3_one_thread"] = med[two] / med["Stable-Baselines3 TD3"]
+        print(f"  fast path on 2 threads / SB3 on 1: "
+              f"{out['ratio_two_threads_to_sb3_one_thread']:.2f}x")
     if not args.no_seeds:
         extra = LEVERS[fastest]
         seeds = several_seeds(args.seconds, args.warmup, extra)

@@ -271,7 +271,7 @@ def test_process_threads_keep_numba_idle_and_torch_at_its_setting() -> None:
     """In a fresh process whose torch thread pool already runs: one torch thread after
     set_process_threads (Numba's set_num_threads used to reset it to every core), Numba's pool
     not started (the training env steps with the serial kernel), and a warning for several
-    torch threads under OMP_WAIT_POLICY=PASSIVE when the update is eager (not when compiled)."""
+    torch threads under OMP_WAIT_POLICY=PASSIVE."""
     import subprocess
     import sys
 
@@ -285,17 +285,13 @@ def test_process_threads_keep_numba_idle_and_torch_at_its_setting() -> None:
         "    warnings.simplefilter('always')\n"
         "    set_process_threads(config_from_dict({'train': {'torch_threads': 1}}))\n"
         "    one = torch.get_num_threads(), parallel._is_initialized, len(w)\n"
-        "    set_process_threads(config_from_dict({'train': {'torch_threads': 2},\n"
-        "                                           'algo': {'compile': True}}))\n"
-        "    compiled = len(w)\n"
-        "    set_process_threads(config_from_dict({'train': {'torch_threads': 2},\n"
-        "                                           'algo': {'compile': False}}))\n"
-        "print(one, compiled, torch.get_num_threads(), [str(x.message)[:50] for x in w])\n"
+        "    set_process_threads(config_from_dict({'train': {'torch_threads': 2}}))\n"
+        "print(one, torch.get_num_threads(), [str(x.message)[:50] for x in w])\n"
     )
     env = {k: v for k, v in __import__("os").environ.items() if k != "OMP_WAIT_POLICY"}
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
                          check=True).stdout.strip()
-    assert out.startswith("(1, False, 0) 0 2 ['train.torch_threads=2 with OMP_WAIT_POLICY=PASSIVE']"), out
+    assert out.startswith("(1, False, 0) 2 ['train.torch_threads=2 with OMP_WAIT_POLICY=PASSIVE']"), out
 
 
 def test_keep_freed_memory_applies_on_glibc_and_follows_its_switch(monkeypatch) -> None:  # type: ignore[no-untyped-def]

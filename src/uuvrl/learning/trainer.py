@@ -146,16 +146,13 @@ def set_process_threads(cfg: Config) -> None:
     if cfg.train.sim_threads != 1:
         numba.set_num_threads(min(cfg.train.sim_threads, numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
     torch.set_num_threads(cfg.train.torch_threads)
-    if (cfg.train.torch_threads > 1 and not cfg.resolved_algo().compile
-            and os.environ.get("OMP_WAIT_POLICY", "").upper() == "PASSIVE"):
+    if cfg.train.torch_threads > 1 and os.environ.get("OMP_WAIT_POLICY", "").upper() == "PASSIVE":
         warnings.warn(
             f"train.torch_threads={cfg.train.torch_threads} with OMP_WAIT_POLICY=PASSIVE (set by "
-            "`import uuvrl` unless you set it) and an update that is not compiled: torch's "
-            "OpenMP workers sleep between the eager update's many small ops, and two threads "
-            "ran it about 3x slower than one (docs/speed.md). Set algo.compile=true (its graphs "
-            "ran faster on two threads under either policy), or start Python with "
-            "OMP_WAIT_POLICY=ACTIVE for a lone run on an idle machine; otherwise keep "
-            "train.torch_threads=1.",
+            "`import uuvrl` unless you set it): torch's OpenMP workers sleep between the "
+            "update's small kernels, and two threads ran the update about 3x slower than one "
+            "(docs/speed.md). For a lone run on an idle machine start Python with "
+            "OMP_WAIT_POLICY=ACTIVE; otherwise keep train.torch_threads=1.",
             RuntimeWarning, stacklevel=2)
     torch.set_flush_denormal(cfg.train.flush_denormal)
     if cfg.train.keep_freed_memory:
