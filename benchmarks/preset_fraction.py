@@ -10,12 +10,18 @@ system time.
 
     python benchmarks/preset_fraction.py --set train.keep_freed_memory=false \
         --set train.keep_freed_memory=true
+    OMP_WAIT_POLICY=ACTIVE python benchmarks/preset_fraction.py --set train.torch_threads=1 \
+        --set train.torch_threads=2
+
+The subprocesses inherit the environment; the JSON records ``OMP_WAIT_POLICY`` (null: unset,
+so ``import uuvrl`` set ``PASSIVE``).
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import os
 import resource
 import statistics
 import subprocess
@@ -69,8 +75,11 @@ def main() -> None:
         print(f"  {s:40s} {statistics.median(r['ms_per_rl_step'] for r in rs):.2f} ms per RL step, "
               f"{statistics.median(r['minor_page_faults'] for r in rs):,.0f} page faults")
     if args.json:
+        # the OpenMP wait policy decides what two torch threads are worth (docs/speed.md)
+        policy = os.environ.get("OMP_WAIT_POLICY")
         write_json(args.json, {"command": " ".join([Path(sys.executable).name, *sys.argv]),
-                               "episodes": args.episodes, "runs": results})
+                               "OMP_WAIT_POLICY": policy, "episodes": args.episodes,
+                               "runs": results})
         print(f"wrote {args.json}")
 
 

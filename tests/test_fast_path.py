@@ -341,6 +341,21 @@ def test_compiled_graphs_are_kept_per_thread_count() -> None:
 
 
 @pytest.mark.slow
+def test_more_compiled_variants_than_dynamo_s_default_cache_holds() -> None:
+    """All compiled partials share Dynamo's wrapper code object: a process with more than its
+    default 8 variants (update patterns, thread counts, with and without the next action)
+    must still compile them (it was a hard error with fullgraph=True)."""
+    from uuvrl.learning import fast
+
+    def shift(x: torch.Tensor, *, k: float) -> torch.Tensor:
+        return x + k
+
+    x = torch.zeros(3)
+    for k in range(12):
+        assert float(fast.compiled(shift, k=float(k))(x)[0]) == k
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("cpp_wrapper,whole", [(False, False), (True, False), (True, True)])
 def test_compiled_update_equals_reference_update(cpp_wrapper: bool, whole: bool) -> None:
     ref, fst = pair(compile=True, compile_cpp_wrapper=cpp_wrapper, compile_whole_update=whole)

@@ -288,9 +288,21 @@ def compiled(fn: Callable[..., Any], cpp_wrapper: bool = False, **static: Any) -
     return _compiled(fn, cpp_wrapper, torch.get_num_threads(), **static)
 
 
+RECOMPILE_LIMIT = 64
+"""Dynamo's cache size per code object while the fast path compiles (its default is 8)."""
+
+
 @functools.cache
 def _compiled(fn: Callable[..., Any], cpp_wrapper: bool, threads: int, **static: Any) -> Callable[..., Any]:
+    import torch._dynamo
     import torch._inductor.inductor_prims  # registers prims.inductor_force_stride_order (row_major)
+
+    # Dynamo compiles every functools.partial through one shared wrapper function, so all the
+    # graphs of a process (each update pattern, each thread count, with and without the next
+    # action) are cache entries of one code object, and its default limit of 8 was reached in
+    # one benchmark process (a hard error with fullgraph=True).
+    cfg = torch._dynamo.config
+    cfg.recompile_limit = max(cfg.recompile_limit, RECOMPILE_LIMIT)
 
     options: dict[str, Any] | None = {"cpp_wrapper": True} if cpp_wrapper else None
     return torch.compile(functools.partial(fn, **static), dynamic=False, fullgraph=True,
