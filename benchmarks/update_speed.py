@@ -11,8 +11,11 @@ networks, batch 100, bf16 products where the CPU has them, one thread, and glibc
 the trainer sets it (``train.keep_freed_memory``; ``--glibc-defaults`` leaves it alone: the
 4-update graph then ran into page faults in some processes and not in others).
 
-    python benchmarks/update_speed.py [--rounds 3] [--rows 120000] [--seeds 1]
+    python benchmarks/update_speed.py [--rounds 3] [--rows 120000] [--seeds 1] [--acting]
                                       [--json results/bench/update_speed.json]
+
+``--acting`` times the one-graph update with the action that follows it instead (the next
+action computed inside the graph, ``algo.act_in_update``, or by a separate forward pass).
 """
 
 from __future__ import annotations
@@ -45,6 +48,12 @@ VARIANTS: dict[str, tuple[dict[str, Any], bool]] = {
 }
 """name -> (algo overrides, whether a call of n updates is made as n calls of one: the same
 draws and maths, one graph per update)."""
+ACTING: dict[str, dict[str, Any]] = {
+    "one graph, then the next action by a separate forward pass": {"act_in_update": False},
+    "one graph that also computes the next action (algo.act_in_update)": {"act_in_update": True},
+}
+"""With ``--acting``, instead: each call is one env step's updates and the action that follows
+(``TD3.act`` on the observation handed to the update), ms per env step."""
 OBS, ACT = 6, 4
 
 
@@ -68,8 +77,14 @@ def main() -> None:
     ap.add_argument("--glibc-defaults", action="store_true",
                     help="leave glibc's malloc at its defaults instead of what the trainer sets "
                          "by default (train.keep_freed_memory)")
+    ap.add_argument("--acting", action="store_true",
+                    help="time each env step's updates with the action that follows, the next "
+                         "action computed in the update's graph or by a separate forward pass "
+                         "(one seed)")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
+    if args.acting and args.seeds > 1:
+        ap.error("--acting times one seed's TD3 (leave --seeds at 1)")
     process_settings()
     kept = False if args.glibc_defaults else keep_freed_memory()
     base = AlgoConfig(name="td3", actor_hidden=tuple(ACTOR), critic_hidden=tuple(CRITIC),
@@ -90,23 +105,30 @@ def main() -> None:
     else:
         td3 = TD3(OBS, ACT, base, seed=0)
         replay = filled_replay(args.rows)
+        next_obs = torch.randn(1, OBS)
 
         def train(n: int) -> None:
-            td3.train(replay, n)
+            if args.acting:  # one env step: its updates, then the action on next_obs
+                td3.train(replay, n, next_obs=next_obs)
+                td3.act(next_obs, explore=True)
+            else:
+                td3.train(replay, n)
 
         def use(kw: dict[str, Any]) -> None:
             td3.cfg = dataclasses.replace(base, **kw)
+    variants = ({k: ({"compile_whole_update": True, **kw}, False) for k, kw in ACTING.items()}
+                if args.acting else VARIANTS)
     t0 = time.perf_counter()
-    for kw, _ in VARIANTS.values():  # compile every graph outside the rounds
+    for kw, _ in variants.values():  # compile every graph outside the rounds
         use(kw)
         for n in (1, 1, 4, 4):
             train(n)
     print(f"compiled in {time.perf_counter() - t0:.0f} s; load {os.getloadavg()[0]:.2f}")
-    ms: dict[str, dict[int, list[float]]] = {v: {1: [], 4: []} for v in VARIANTS}
-    faults: dict[str, dict[int, list[float]]] = {v: {1: [], 4: []} for v in VARIANTS}
+    ms: dict[str, dict[int, list[float]]] = {v: {1: [], 4: []} for v in variants}
+    faults: dict[str, dict[int, list[float]]] = {v: {1: [], 4: []} for v in variants}
     for r in range(args.rounds):
         for n in (1, 4):
-            for name, (kw, split) in VARIANTS.items():
+            for name, (kw, split) in variants.items():
                 use(kw)
                 calls = max(args.calls // (2 * n), 10)
 
@@ -125,11 +147,12 @@ def main() -> None:
                 faults[name][n].append((f1 - f0) / (calls * 2 * n))
         print(f"round {r + 1}: " + ", ".join(f"{k[:20]} n={n} {v[n][-1]:.3f}"
                                              for k, v in ms.items() for n in (1, 4)), flush=True)
-    print(f"\nms per update, median of {args.rounds} rounds (load {os.getloadavg()[0]:.2f}):")
+    unit = "ms per update, the step's action included" if args.acting else "ms per update"
+    print(f"\n{unit}, median of {args.rounds} rounds (load {os.getloadavg()[0]:.2f}):")
     med = {k: {n: statistics.median(v[n]) for n in v} for k, v in ms.items()}
-    old = next(iter(VARIANTS))
+    old = next(iter(variants))
     for n in (1, 4):
-        for k in VARIANTS:
+        for k in variants:
             print(f"  {n} update(s) per call, {k:52s} {med[k][n]:.3f}  "
                   f"({med[old][n] / med[k][n]:.2f}x; "
                   f"{statistics.median(faults[k][n]):.0f} page faults per update)")
@@ -142,8 +165,9 @@ def main() -> None:
                               for k, v in ms.items()},
             "minor_page_faults_per_update": {k: {str(n): v[n] for n in v}
                                              for k, v in faults.items()},
-            "speedup_over_two_graphs": {k: {str(n): med[old][n] / med[k][n] for n in (1, 4)}
-                                        for k in VARIANTS},
+            "acting": args.acting,
+            ("speedup_over_separate_act" if args.acting else "speedup_over_two_graphs"): {
+                k: {str(n): med[old][n] / med[k][n] for n in (1, 4)} for k in variants},
         })
         print(f"wrote {args.json}")
 
