@@ -222,12 +222,13 @@ class TD3:
         settings = fast_settings(cfg, pattern, 1, True, self.qf.n_critics, self.lowp)
         # one seed: the buffers (capacity, ...) are already the flattened layout, rows = indices
         buffers = (replay.obs, replay.actions, replay.rewards, replay.next_obs, replay.terminated)
-        in_graph = next_obs is not None and cfg.act_in_update and settings["whole_graph"]
+        in_graph = cfg.act_in_update and settings["whole_graph"]
+        act_obs = next_obs[None] if next_obs is not None and in_graph else None
         q_sum, a_sum, acts = fast.td3_steps(
             actor, actor_target, qf, qf_target, actor_adam, qf_adam, buffers, idx, noise or None,
-            act_obs=next_obs[None] if in_graph else None, **settings)  # type: ignore[index]
-        if acts is not None:
-            self._prepared = (next_obs, acts[0])  # type: ignore[assignment]
+            act_obs=act_obs, **settings)
+        if acts is not None and next_obs is not None:
+            self._prepared = (next_obs, acts[0])
         n_actor = sum(pattern)
         self._stats[0::2] += q_sum  # rows: critic loss, actor loss, mean Q_1
         if a_sum is not None:
