@@ -294,6 +294,36 @@ def test_process_threads_keep_numba_idle_and_torch_at_its_setting() -> None:
     assert out.startswith("(1, False, 0) 2 ['train.torch_threads=2 with OMP_WAIT_POLICY=PASSIVE']"), out
 
 
+def test_cli_train_restarts_with_spinning_workers_for_several_torch_threads(tmp_path: Path) -> None:
+    """`uuvrl train --set train.torch_threads=2` under the PASSIVE policy that `import uuvrl`
+    chose starts itself again with OMP_WAIT_POLICY=ACTIVE (no warning, one restart, the run
+    done); a policy the user set is kept (and warned about); one thread never restarts."""
+    import os
+    import subprocess
+    import sys
+
+    preset = str(ROOT / "configs/paper/task2-td3.yaml")
+    sets = [a for s in SMALL for a in ("--set", s)]
+    base_env = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
+
+    def train(out: str, threads: int, **env: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run(
+            [sys.executable, "-m", "uuvrl", "train", preset, *sets, "--episodes", "1",
+             "--set", f"train.torch_threads={threads}", "--set", "train.progress_bar=false",
+             "--out", str(tmp_path / out)],
+            capture_output=True, text=True, env={**base_env, **env}, timeout=600)
+
+    two = train("two", 2)
+    assert two.returncode == 0, two.stderr
+    assert two.stderr.count("restarting with OMP_WAIT_POLICY=ACTIVE") == 1, two.stderr
+    assert "OMP_WAIT_POLICY=PASSIVE" not in two.stderr and (tmp_path / "two/policy.json").exists()
+    users = train("users", 2, OMP_WAIT_POLICY="PASSIVE")
+    assert users.returncode == 0 and "restarting" not in users.stderr
+    assert "train.torch_threads=2 with OMP_WAIT_POLICY=PASSIVE" in users.stderr
+    one = train("one", 1)
+    assert one.returncode == 0 and "restarting" not in one.stderr and "PASSIVE" not in one.stderr
+
+
 def test_keep_freed_memory_applies_on_glibc_and_follows_its_switch(monkeypatch) -> None:  # type: ignore[no-untyped-def]
     """glibc takes both mallopt settings; a C library without mallopt is reported, not an error;
     set_process_threads applies the setting only when train.keep_freed_memory asks for it."""

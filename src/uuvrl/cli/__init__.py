@@ -39,6 +39,9 @@ class CLIError(Exception):
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    # the command line to start again with (``uuvrl train`` may restart itself, see there);
+    # None when called in-process with an argv of its own (tests, scripts)
+    args._restart_argv = list(sys.argv[1:]) if argv is None else None
     if not getattr(args, "_run", None):
         parser.print_help()
         return 2

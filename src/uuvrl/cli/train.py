@@ -3,7 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import os
+import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from uuvrl.learning.config import Config
 
 HELP = "Train IL-TD3 / TD3 / DDPG from a YAML config into a run folder (resumable)."
 
@@ -22,6 +28,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, help="run folder (default runs/TASK-ALGO-seedN)")
     parser.add_argument("--resume", action="store_true",
                         help="continue the run in --out from its last checkpoint")
+
+
+def restart_with_spinning_workers(cfg: Config, argv: list[str] | None) -> None:
+    """With several torch threads under the sleeping OpenMP workers that ``import uuvrl`` chose
+    (``trainer.wants_spinning_workers``), start this command again with
+    ``OMP_WAIT_POLICY=ACTIVE``: two threads ran the update ~3x slower than one under PASSIVE
+    and 1.22x faster under ACTIVE (docs/speed.md). Nothing is written before this point; the
+    new process has the policy set, so it does not restart again. ``argv`` None (``main``
+    called in-process): no restart, the trainer warns instead."""
+    from uuvrl.learning.trainer import wants_spinning_workers
+
+    if argv is None or not wants_spinning_workers(cfg):
+        return
+    print(f"uuvrl train: train.torch_threads={cfg.train.torch_threads}: restarting with "
+          "OMP_WAIT_POLICY=ACTIVE (spinning OpenMP workers; set OMP_WAIT_POLICY yourself to "
+          "choose)", file=sys.stderr, flush=True)
+    os.execve(sys.executable, [sys.executable, "-m", "uuvrl", *argv],
+              {**os.environ, "OMP_WAIT_POLICY": "ACTIVE"})
 
 
 def run(args: argparse.Namespace) -> int:
@@ -43,6 +67,7 @@ def run(args: argparse.Namespace) -> int:
     if args.episodes is not None:
         overrides.append(f"train.episodes={args.episodes}")
     cfg = load_config(config_path, overrides)
+    restart_with_spinning_workers(cfg, getattr(args, "_restart_argv", None))
     out = args.out or Path("runs") / f"{cfg.env.task}-{cfg.algo.name}-seed{cfg.train.seed}"
     try:
         trainer = Trainer(cfg, out, resume=args.resume)

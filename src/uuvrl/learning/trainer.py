@@ -34,7 +34,7 @@ import numba
 import numpy as np
 import torch
 
-import uuvrl  # noqa: F401  (registers the env ids)
+import uuvrl  # registers the env ids; its OMP_POLICY_FROM_USER is read below
 from uuvrl.controllers.base import batch_info
 from uuvrl.controllers.pid import PIDController
 from uuvrl.learning import checkpoint as ckpt
@@ -133,6 +133,17 @@ def keep_freed_memory() -> bool:
     mallopt.argtypes, mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
     return bool(mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD_MAX)) and bool(
         mallopt(M_TRIM_THRESHOLD, 2**31 - 1))
+
+
+def wants_spinning_workers(cfg: Config) -> bool:
+    """Whether this run should have spinning OpenMP workers but has the sleeping ones that
+    ``import uuvrl`` chose: several torch threads, the serial simulator kernel (no Numba pool
+    to spin beside), and ``OMP_WAIT_POLICY=PASSIVE`` not set by the user. The policy is read
+    once, when torch loads its OpenMP runtime, so only a new process can change it (``uuvrl
+    train`` restarts itself)."""
+    return (cfg.train.torch_threads > 1 and cfg.train.sim_threads == 1
+            and not uuvrl.OMP_POLICY_FROM_USER
+            and os.environ.get("OMP_WAIT_POLICY", "").upper() == "PASSIVE")
 
 
 def set_process_threads(cfg: Config) -> None:
