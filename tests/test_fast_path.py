@@ -315,8 +315,8 @@ def test_trainer_acts_with_the_update_s_actions_and_learns_the_same() -> None:
 
     (with_graph, n_used), (separate, n_none) = run(True), run(False)
     assert n_used == 3 * 59 and n_none == 0  # every RL step but each episode's first
-    np_with, np_sep = torch.tensor(with_graph), torch.tensor(separate)
-    torch.testing.assert_close(np_with, np_sep, rtol=1e-4, atol=1e-5, equal_nan=True)
+    torch.testing.assert_close(torch.tensor(with_graph), torch.tensor(separate), rtol=1e-4,
+                               atol=1e-5, equal_nan=True)
 
 
 def test_compiled_graphs_are_kept_per_thread_count() -> None:
