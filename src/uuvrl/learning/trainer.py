@@ -281,17 +281,19 @@ class Trainer:
             self.expert.reset(1)
         ret = 0.0
         steps = 0
-        obs_t = torch.from_numpy(np.asarray(obs, np.float32))[None]
+        # the tensor the agent acts on; handed to the update before (its graph may compute the
+        # action). The expert phase acts on numpy and has no update: no tensor there.
+        obs_t = None if use_expert else torch.from_numpy(np.asarray(obs, np.float32))[None]
         while True:
-            if use_expert:
+            if obs_t is None:
                 action = self.expert.act(obs[None], batch_info(info))[0]  # type: ignore[union-attr]
             else:
                 action = agent.act(obs_t)[0].numpy()
             next_obs, reward, terminated, truncated, info = env.step(action)
             replay.add(obs, action, float(reward), next_obs, bool(terminated))
             done = terminated or truncated
-            # the tensor acted on next, handed to the update (whose graph may compute the action)
-            obs_t = torch.from_numpy(np.asarray(next_obs, np.float32))[None]
+            if obs_t is not None:
+                obs_t = torch.from_numpy(np.asarray(next_obs, np.float32))[None]
             agent.learn_step(replay, None if done else obs_t)
             ret += float(reward)
             steps += 1
