@@ -55,10 +55,8 @@ LEVERS: dict[str, list[str]] = {
     "+ torch.compile (inductor's Python wrapper)": [
         "algo.compile=true", "algo.matmul_dtype=auto", "algo.compile_cpp_wrapper=false"],
     "+ inductor's C++ wrapper": ["algo.compile=true", "algo.compile_whole_update=false"],
-    "+ each step's updates as one graph": [
-        "algo.compile=true", "algo.act_in_update=false", "algo.keep_bf16_weights=false"],
-    "+ the next action computed in that graph": ["algo.compile=true", "algo.keep_bf16_weights=false"],
-    "+ bf16 weight copies kept between updates (the default fast path)": ["algo.compile=true"],
+    "+ each step's updates as one graph": ["algo.compile=true", "algo.act_in_update=false"],
+    "+ the next action computed in that graph (the default fast path)": ["algo.compile=true"],
 }
 """Our variants, each adding one lever to the one above (config overrides)."""
 TWO_THREADS = {"fast path, 2 torch threads": ["algo.compile=true", "train.torch_threads=2"]}

@@ -15,9 +15,7 @@ the trainer sets it (``train.keep_freed_memory``; ``--glibc-defaults`` leaves it
                                       [--json results/bench/update_speed.json]
 
 ``--acting`` times the one-graph update with the action that follows it instead (the next
-action computed inside the graph, ``algo.act_in_update``, or by a separate forward pass);
-``--bf16-weights`` the one-graph update with and without its bf16 weight copies kept from one
-update to the next (``algo.keep_bf16_weights``; with ``--seeds`` too).
+action computed inside the graph, ``algo.act_in_update``, or by a separate forward pass).
 """
 
 from __future__ import annotations
@@ -56,12 +54,6 @@ ACTING: dict[str, dict[str, Any]] = {
 }
 """With ``--acting``, instead: each call is one env step's updates and the action that follows
 (``TD3.act`` on the observation handed to the update), ms per env step."""
-BF16_WEIGHTS: dict[str, dict[str, Any]] = {
-    "one graph, the bf16 weights cast at each update's start": {"keep_bf16_weights": False},
-    "one graph, bf16 weight copies kept (algo.keep_bf16_weights)": {"keep_bf16_weights": True},
-}
-"""With ``--bf16-weights``, instead: the one-graph update (and the next action, as trained)
-with the hidden weights' bf16 copies kept between updates or cast in each update."""
 OBS, ACT = 6, 4
 
 
@@ -89,9 +81,6 @@ def main() -> None:
                     help="time each env step's updates with the action that follows, the next "
                          "action computed in the update's graph or by a separate forward pass "
                          "(one seed)")
-    ap.add_argument("--bf16-weights", action="store_true",
-                    help="time the one-graph update with its bf16 weight copies kept between "
-                         "updates and with the weights cast in each update")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
     if args.acting and args.seeds > 1:
@@ -127,9 +116,8 @@ def main() -> None:
 
         def use(kw: dict[str, Any]) -> None:
             td3.cfg = dataclasses.replace(base, **kw)
-    compare = ACTING if args.acting else BF16_WEIGHTS if args.bf16_weights else None
-    variants = (VARIANTS if compare is None else
-                {k: ({"compile_whole_update": True, **kw}, False) for k, kw in compare.items()})
+    variants = ({k: ({"compile_whole_update": True, **kw}, False) for k, kw in ACTING.items()}
+                if args.acting else VARIANTS)
     t0 = time.perf_counter()
     for kw, _ in variants.values():  # compile every graph outside the rounds
         use(kw)
@@ -177,9 +165,8 @@ def main() -> None:
                               for k, v in ms.items()},
             "minor_page_faults_per_update": {k: {str(n): v[n] for n in v}
                                              for k, v in faults.items()},
-            "acting": args.acting, "bf16_weights": args.bf16_weights,
-            ("speedup_over_separate_act" if args.acting else
-             "speedup_over_casting" if args.bf16_weights else "speedup_over_two_graphs"): {
+            "acting": args.acting,
+            ("speedup_over_separate_act" if args.acting else "speedup_over_two_graphs"): {
                 k: {str(n): med[old][n] / med[k][n] for n in (1, 4)} for k in variants},
         })
         print(f"wrote {args.json}")

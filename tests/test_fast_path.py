@@ -110,100 +110,6 @@ def test_matmul_dtype_auto_falls_back_without_native_bf16(monkeypatch: pytest.Mo
         fast.resolve_matmul_dtype("fp16")
 
 
-def bf16_pair(**kw: object) -> tuple[TD3, TD3]:
-    """The one-graph bf16 update (eager) twice: casting its bf16 weights in each update, and
-    with them kept between updates (``algo.keep_bf16_weights``)."""
-    base = dict(actor_hidden=(32, 24), critic_hidden=(40, 30), batch_size=50,
-                matmul_dtype="bfloat16", compile_whole_update=True, **kw)
-    return (TD3(OBS, ACT, AlgoConfig(**{**base, "keep_bf16_weights": False}), seed=3),  # type: ignore[arg-type]
-            TD3(OBS, ACT, AlgoConfig(**{**base, "keep_bf16_weights": True}), seed=3))  # type: ignore[arg-type]
-
-
-def assert_copies_are_the_weights_rounded(agent: TD3) -> None:
-    from uuvrl.learning import fast
-    kept = agent._fast_state()[-1]
-    assert kept is not None
-    nets = (agent._flat(), (True, True, False, False))
-    for copies, flat, linear in zip(kept.copies, *nets):
-        hidden = fast.hidden_weights(flat, linear)
-        assert len(copies) == len(hidden) > 0
-        for c, w in zip(copies, hidden):
-            assert c.dtype == torch.bfloat16 and c.is_contiguous()
-            assert torch.equal(c, w.to(torch.bfloat16))
-
-
-@pytest.mark.parametrize("kw", [{}, {"name": "ddpg", "twin_critics": False,
-                                     "target_smoothing": False, "policy_delay": 1}])
-def test_kept_bf16_weights_give_the_update_that_casts_them(kw: dict[str, object]) -> None:
-    from uuvrl.learning.bc import BehaviourCloning
-    cast, kept = bf16_pair(**kw)
-    rb_cast, rb_kept = filled_replay(), filled_replay()
-    g = torch.Generator().manual_seed(5)
-    obs, act = torch.randn(64, OBS, generator=g), torch.rand(64, ACT, generator=g) * 2 - 1
-    snapshot = {k: v.clone() for k, v in cast.qf_target.state_dict().items()}
-    bcs = [BehaviourCloning(a.actor, lr=1e-3, l2_coef=1e-4, batch_size=64) for a in (cast, kept)]
-    for n in (1, 1, 4, 3, 2):
-        cast.train(rb_cast, n)
-        kept.train(rb_kept, n)
-        assert_copies_are_the_weights_rounded(kept)
-        # what else writes the weights between updates: a BC step (IL-TD3's imitation phase),
-        # a checkpoint load, the reference update; the copies must follow each of them
-        if n == 1:
-            for bc in bcs:
-                bc.update(obs, act)
-        elif n == 4:
-            for agent in (cast, kept):
-                agent.qf_target.load_state_dict(snapshot)
-        elif n == 3:
-            for agent, rb in ((cast, rb_cast), (kept, rb_kept)):
-                agent.cfg = AlgoConfig(**{**agent.cfg.__dict__, "fast_update": False})
-                agent.train(rb, 2)
-                agent.cfg = AlgoConfig(**{**agent.cfg.__dict__, "fast_update": True})
-    a, b = state(cast), state(kept)
-    for k in a:  # the same bf16 values reach the products: the same update, bit for bit
-        assert torch.equal(b[k], a[k]), k
-    assert cast.pop_stats() == kept.pop_stats()
-
-
-def test_kept_bf16_weights_are_rounded_afresh_only_after_an_outside_write() -> None:
-    from uuvrl.learning import fast
-    w = [torch.randn(5, 3), torch.randn(3), torch.randn(4, 5), torch.randn(4),
-         torch.randn(2, 4), torch.randn(2)]
-    kept = fast.Bf16Weights([w], [True])
-    (copy,) = kept.copies[0]
-    assert copy.shape == (1, 5, 4) and torch.equal(copy[0], w[2].t().to(torch.bfloat16))
-    with torch.no_grad():
-        w[2].add_(1.0)
-    assert torch.equal(kept.current()[0][0][0], w[2].t().to(torch.bfloat16))  # followed
-    with torch.no_grad():  # the update graph writes weights and copies alike, then says so
-        w[2].mul_(2.0)
-        copy.fill_(0.0)
-    kept.written()
-    assert torch.equal(kept.current()[0][0], torch.zeros(1, 5, 4, dtype=torch.bfloat16))
-
-
-def test_seed_batch_with_kept_bf16_weights_equals_casting_them() -> None:
-    from uuvrl.learning.seeds import SeedBatchAgent
-    batches = [SeedBatchAgent(OBS, ACT, AlgoConfig(
-        name="il-td3", actor_hidden=(32, 24), critic_hidden=(40, 30), batch_size=50, m_min=10,
-        bc_batch_size=16, bc_iterations=2, critic_warmup_updates=3, matmul_dtype="bfloat16",
-        compile_whole_update=True, keep_bf16_weights=keep), [3, 7]) for keep in (False, True)]
-    for b in batches:
-        for s, rb in enumerate(b.replays):
-            src = filled_replay(seed=s)
-            rb.add(src.obs[: src.size], src.actions[: src.size], src.rewards[: src.size],
-                   src.next_obs[: src.size], src.terminated[: src.size])
-    assert batches[0].bf16_weights is not None and batches[1].bf16_weights is not None
-    for n in (1, 4, 3):
-        for b in batches:
-            b.bc(1)  # one seed's BC steps write its slice of the stacked actor
-            b.train(n)
-    for name in ("actor", "actor_target", "qf", "qf_target"):
-        for p, q in zip(getattr(batches[0], name), getattr(batches[1], name)):
-            assert torch.equal(p, q), name
-    assert torch.equal(batches[0]._stats, batches[1]._stats)
-
-
 def test_manual_bc_step_equals_autograd_bc() -> None:
     from uuvrl.learning import fast
     from uuvrl.learning.bc import BehaviourCloning
@@ -465,19 +371,6 @@ def test_compiled_update_equals_reference_update(cpp_wrapper: bool, whole: bool)
     assert (fst._prepared is not None) == whole
     torch.testing.assert_close(fst.act(nxt, explore=False), ref.act(nxt, explore=False),
                                rtol=1e-4, atol=1e-5)
-
-
-@pytest.mark.slow
-def test_compiled_update_keeps_its_bf16_weights_written() -> None:
-    cast, kept = bf16_pair(compile=True)
-    rb_cast, rb_kept = filled_replay(), filled_replay()
-    for n in (1, 1, 4):
-        cast.train(rb_cast, n)
-        kept.train(rb_kept, n)
-        assert_copies_are_the_weights_rounded(kept)  # written inside the compiled graph
-    a, b = state(cast), state(kept)
-    for k in a:
-        torch.testing.assert_close(b[k], a[k], rtol=1e-5, atol=1e-6, msg=k)
 
 
 def test_fast_path_follows_optimiser_state_replaced_by_a_load() -> None:

@@ -115,11 +115,6 @@ class AlgoConfig:
         True, "the one-graph update also computes the next env step's action (float32, the "
         "actor just updated, still in cache) instead of a separate forward pass (same actions)"
     )
-    keep_bf16_weights: bool = _f(
-        True, "with bf16 products and the one-graph update: bf16 copies of the hidden weights "
-        "kept from one update to the next, written by the kernels that write the weights, "
-        "instead of cast at each update's start (same values)"
-    )
     matmul_dtype: Literal["float32", "bfloat16", "auto"] = _f(
         "auto", "fast update's hidden products: auto = bf16 where the CPU has AMX/AVX512-BF16"
     )

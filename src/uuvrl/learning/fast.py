@@ -107,23 +107,19 @@ class Saved:
 
 
 def mlp_forward(
-    x: torch.Tensor, layers: Sequence[Layer], lowp: bool = False,
-    lowp_weights: Sequence[torch.Tensor] | None = None,
+    x: torch.Tensor, layers: Sequence[Layer], lowp: bool = False
 ) -> tuple[torch.Tensor, Saved]:
     """Stacked MLP with ReLU between layers: x (G, B, in) -> (pre-activation output (G, B, out),
     what :func:`mlp_backward` needs). Products accumulate in float32 (oneDNN's bf16 kernels
-    accumulate in float32 and round the result once). ``lowp_weights``: the bf16 hidden
-    weights already rounded (:class:`Bf16Weights`), used instead of casting them here."""
+    accumulate in float32 and round the result once)."""
     saved = Saved()
     h = x
     n = len(layers)
-    kept = iter(lowp_weights) if lowp_weights is not None else None
     for i, (w, b) in enumerate(layers):
         saved.inputs.append(h)
         if _lowp_layer(i, n, lowp):
             # contiguous bf16 weights: a transposed view (the actor's nn.Linear) runs ~2x slower
-            h_lp = h.to(BF16)
-            w_lp = next(kept) if kept is not None else row_major(w.to(BF16))
+            h_lp, w_lp = h.to(BF16), row_major(w.to(BF16))
             saved.lowp.append((h_lp, w_lp))
             z = torch.matmul(h_lp, w_lp).to(torch.float32) + b
         else:
@@ -174,60 +170,6 @@ def mlp_backward(
     return grads, gx
 
 
-def hidden_weights(flat: Sequence[torch.Tensor], linear: bool) -> list[torch.Tensor]:
-    """The weights of a network's bf16 layers (hidden to hidden, :func:`_lowp_layer`) as
-    :func:`mlp_forward` multiplies them: views (G, in, out) of ``flat`` (see :func:`as_layers`)."""
-    layers = as_layers(flat, linear)
-    return [w for i, (w, _) in enumerate(layers) if _lowp_layer(i, len(layers), True)]
-
-
-def refresh_lowp_(copies: Sequence[torch.Tensor], flat: Sequence[torch.Tensor], linear: bool) -> None:
-    """Round a network's bf16-layer weights into ``copies`` (:class:`Bf16Weights`) in place.
-    Inside the compiled update this fuses with the kernel that has just written the weights."""
-    for c, w in zip(copies, hidden_weights(flat, linear)):
-        c.copy_(w)
-
-
-class Bf16Weights:
-    """bf16 copies of the hidden-to-hidden weights of one update's four networks (actor, actor
-    target, critics, critic targets, each a flat list as in :func:`td3_steps`), kept from one
-    update to the next (``algo.keep_bf16_weights``).
-
-    Without them each update starts by rounding every bf16 layer's float32 weights (~880,000
-    for the paper's networks, ~3.5 MB read cold after the previous update). With them the one-graph
-    update (:func:`td3_updates`) writes the copies in the kernels that write the weights (Adam,
-    the soft updates) and the next update reads them. Whatever else writes a weight (BC steps,
-    a checkpoint load, the reference or two-graph path, ``copy_``) moves its version counter,
-    and :meth:`current` then rounds them afresh: the products see the same bf16 values as when
-    the update casts them itself. torch's fused Adam kernel does not move the counters; the
-    optimisers of ``td3.make_adam`` and :func:`adam_` move them after it, and any other writer
-    that bypasses them must move them itself (``torch.autograd.graph.increment_version``)."""
-
-    def __init__(self, nets: Sequence[Sequence[torch.Tensor]], linear: Sequence[bool]) -> None:
-        self._nets = [(list(f), bool(lin)) for f, lin in zip(nets, linear, strict=True)]
-        self._masters = [w for f, lin in self._nets for w in hidden_weights(f, lin)]
-        with torch.no_grad():
-            self.copies = [[row_major(w.to(BF16)) for w in hidden_weights(f, lin)]
-                           for f, lin in self._nets]
-        self._versions = self._read()
-
-    def _read(self) -> list[int]:
-        return [w._version for w in self._masters]
-
-    def current(self) -> list[list[torch.Tensor]]:
-        """The copies, rounded afresh first if any weight was written since :meth:`written`."""
-        if self._read() != self._versions:
-            with torch.no_grad():
-                for copies, (f, lin) in zip(self.copies, self._nets):
-                    refresh_lowp_(copies, f, lin)
-            self._versions = self._read()
-        return self.copies
-
-    def written(self) -> None:
-        """The update has written the weights and their copies alike: take their versions."""
-        self._versions = self._read()
-
-
 # ---- Adam ------------------------------------------------------------------------------------
 ADAM_BETAS, ADAM_EPS = (0.9, 0.999), 1e-8
 """torch.optim.Adam's defaults, with which ``td3.make_adam`` builds the optimisers."""
@@ -258,9 +200,6 @@ def adam_(
             lr=lr, beta1=beta1, beta2=beta2, weight_decay=0.0, eps=eps, amsgrad=False,
             maximize=False,
         )
-        # the fused kernel leaves the version counters alone (the op-by-op formula moves
-        # them): moved here, so that Bf16Weights sees the write
-        torch.autograd.graph.increment_version(list(params))
         return
     step = steps[0]
     adam_scaled_(params, grads, exp_avgs, exp_avg_sqs, lr / (1.0 - beta1**step),
@@ -420,7 +359,6 @@ def critic_grads(
     rows: torch.Tensor,
     standard_normal: torch.Tensor | None,
     qf_steps: list[torch.Tensor],
-    lowp_weights: Sequence[Sequence[torch.Tensor]] | None = None,
     *,
     n_seeds: int,
     actor_linear: bool,
@@ -434,27 +372,23 @@ def critic_grads(
     loss and mean Q_1, the batch's observations (S, B, d) for the actor step). Pure but for
     one side effect: the critics' Adam step counts ``qf_steps`` + 1 (:func:`count_`, for the
     Adam step that follows). The batch is gathered here (:func:`gather`: inside the compiled
-    graph when compiled); ``standard_normal`` (S, B, a) or None (no smoothing);
-    ``lowp_weights``: the kept bf16 weights of actor target, critics, critic targets
-    (:class:`Bf16Weights`) or None (cast here). The TD target is float32 whatever ``lowp`` (its
-    products' outputs are float32)."""
-    at_lp, q_lp, qt_lp = lowp_weights if lowp_weights is not None else (None, None, None)
+    graph when compiled); ``standard_normal`` (S, B, a) or None (no smoothing). The TD target is
+    float32 whatever ``lowp`` (its products' outputs are float32)."""
     with torch.no_grad():
         count_(qf_steps)
         obs, actions, rewards, next_obs, terminated = gather(replay, rows, n_seeds)
         batch = obs.shape[1]
-        next_a = torch.tanh(mlp_forward(next_obs, as_layers(actor_target, actor_linear), lowp,
-                                        at_lp)[0])
+        next_a = torch.tanh(mlp_forward(next_obs, as_layers(actor_target, actor_linear), lowp)[0])
         if standard_normal is not None:
             noise = (standard_normal * policy_noise).clamp(-noise_clip, noise_clip)
             next_a = (next_a + noise).clamp(-1.0, 1.0)
         qt_layers = as_layers(qf_target, False)
-        q_next = mlp_forward(_critic_input(next_obs, next_a, n_critics), qt_layers, lowp, qt_lp)[0]
+        q_next = mlp_forward(_critic_input(next_obs, next_a, n_critics), qt_layers, lowp)[0]
         q_next = q_next.view(n_seeds, n_critics, batch).min(dim=1).values
         y = rewards + gamma * (1.0 - terminated) * q_next  # (S, B)
         # d/dq of sum_j mean_B (q_j - y)^2
         q_layers = as_layers(qf, False)
-        q, saved = mlp_forward(_critic_input(obs, actions, n_critics), q_layers, lowp, q_lp)
+        q, saved = mlp_forward(_critic_input(obs, actions, n_critics), q_layers, lowp)
         td = q.view(n_seeds, n_critics, batch) - y[:, None]
         qf_loss = td.square().mean(dim=-1).sum(dim=-1)  # (S,): each seed's own loss
         mean_q = q.view(n_seeds, n_critics, batch)[:, 0].mean(dim=-1)
@@ -468,7 +402,6 @@ def actor_grads(
     obs: torch.Tensor,
     actor_steps: list[torch.Tensor],
     qf_target: list[torch.Tensor],
-    lowp_weights: Sequence[Sequence[torch.Tensor]] | None = None,
     *,
     actor_linear: bool,
     n_critics: int,
@@ -479,23 +412,17 @@ def actor_grads(
     loss (S,)). The critic's weights get no gradient. Side effects, in place: the actor's Adam
     step counts + 1 (:func:`count_`), and the critics' soft target update (eq. 23; ``qf`` is
     final for this update here, so it equals doing it after the actor's Adam step, and inside
-    the compiled graph it is one fused kernel instead of a loop of ops). ``lowp_weights``: the
-    kept bf16 weights of actor, critics, critic targets (:class:`Bf16Weights`; the critic
-    targets' copies are rewritten after their soft update) or None (cast here)."""
-    a_lp, q_lp, qt_lp = lowp_weights if lowp_weights is not None else (None, None, None)
+    the compiled graph it is one fused kernel instead of a loop of ops)."""
     batch = obs.shape[1]
     with torch.no_grad():
         count_(actor_steps)
         for t, o in zip(qf_target, qf):
             t.lerp_(o, tau)
-        if qt_lp is not None:
-            refresh_lowp_(qt_lp, qf_target, False)
         a_layers = as_layers(actor, actor_linear)
-        pre, a_saved = mlp_forward(obs, a_layers, lowp, a_lp)
+        pre, a_saved = mlp_forward(obs, a_layers, lowp)
         a = torch.tanh(pre)
         q1_layers = _members(as_layers(qf, False), n_critics)
-        q1_lp = None if q_lp is None else [w[::n_critics] for w in q_lp]
-        q1, q1_saved = mlp_forward(torch.cat([obs, a], dim=-1), q1_layers, lowp, q1_lp)
+        q1, q1_saved = mlp_forward(torch.cat([obs, a], dim=-1), q1_layers, lowp)
         _, gx = mlp_backward(torch.full_like(q1, -1.0 / batch), q1_saved, q1_layers,
                              weight_grads=False, input_grad=True)
         assert gx is not None
@@ -510,14 +437,16 @@ def _update_loop(
     critic_adam: Callable[[int, list[torch.Tensor]], None],
     actor_step: Callable[[torch.Tensor], tuple[list[torch.Tensor], torch.Tensor]],
     actor_adam: Callable[[int, list[torch.Tensor]], None],
-    soft_update: Callable[[], None],
+    actor: list[torch.Tensor],
+    actor_target: list[torch.Tensor],
+    tau: float,
 ) -> tuple[torch.Tensor, torch.Tensor | None]:
     """TD3's schedule (the order of ``TD3.update``), shared by :func:`td3_steps` and
     :func:`td3_updates`: for update ``i``, ``critic_step(i)`` -> (the critics' gradients, their
     stats (2, S), the batch's observations) and ``critic_adam(i, grads)``; where ``pattern[i]``,
     ``actor_step(obs)`` on the updated critic -> (the actor's gradients, its loss (S,)), which
-    also moves the critics' targets (eq. 23), ``actor_adam(i, grads)`` and ``soft_update()``,
-    the actor's (eq. 22). Returns the stats and the actor losses summed over the updates."""
+    also moves the critics' targets (eq. 23), ``actor_adam(i, grads)`` and the actor's soft
+    update (eq. 22). Returns the stats and the actor losses summed over the updates."""
     q_total: torch.Tensor | None = None
     a_total: torch.Tensor | None = None
     with torch.no_grad():
@@ -528,7 +457,7 @@ def _update_loop(
             if do_actor:
                 a_grads, actor_loss = actor_step(obs)
                 actor_adam(i, a_grads)
-                soft_update()
+                lerp_(actor_target, actor, tau)
                 a_total = actor_loss if a_total is None else a_total + actor_loss
     assert q_total is not None, "pattern must hold at least one update"
     return q_total, a_total
@@ -546,7 +475,6 @@ def td3_updates(
     standard_normal: list[torch.Tensor] | None,
     corrections: torch.Tensor,
     act_obs: torch.Tensor | None = None,
-    lowp_weights: list[list[torch.Tensor]] | None = None,
     *,
     pattern: tuple[bool, ...],
     n_seeds: int,
@@ -566,45 +494,21 @@ def td3_updates(
     ``corrections`` (U, 4)) so that nothing leaves the graph: inductor then fuses each Adam
     step with the bf16 casts and soft updates that read its result, and the graph is entered
     once per env step instead of twice per actor update. With ``act_obs`` (S, N, d) it also
-    returns the updated actor's actions for it (:func:`policy_mean`), else None. With
-    ``lowp_weights`` (:meth:`Bf16Weights.current`: actor, actor target, critics, critic
-    targets) and ``lowp`` the products read those bf16 copies, and every kernel that writes
-    weights writes their copies too."""
+    returns the updated actor's actions for it (:func:`policy_mean`), else None."""
     critic = functools.partial(critic_grads, n_seeds=n_seeds, actor_linear=actor_linear,
                                n_critics=n_critics, gamma=gamma, policy_noise=policy_noise,
                                noise_clip=noise_clip, lowp=lowp)
-    kept = lowp_weights if lowp else None
-    a_lp, at_lp, q_lp = kept[:3] if kept is not None else (None, None, None)
-    critic_lp = None if kept is None else (kept[1], kept[2], kept[3])
-    actor_lp = None if kept is None else (kept[0], kept[2], kept[3])
-
-    def critic_adam(i: int, g: list[torch.Tensor]) -> None:
-        adam_scaled_(qf, g, qf_adam[0], qf_adam[1], corrections[i, 0], corrections[i, 1],
-                     betas, eps)
-        if q_lp is not None:
-            refresh_lowp_(q_lp, qf, False)
-
-    def actor_adam_(i: int, g: list[torch.Tensor]) -> None:
-        adam_scaled_(actor, g, actor_adam[0], actor_adam[1], corrections[i, 2], corrections[i, 3],
-                     betas, eps)
-        if a_lp is not None:
-            refresh_lowp_(a_lp, actor, actor_linear)
-
-    def soft_update() -> None:
-        lerp_(actor_target, actor, tau)
-        if at_lp is not None:
-            refresh_lowp_(at_lp, actor_target, actor_linear)
-
     q_total, a_total = _update_loop(
         pattern,
         lambda i: critic(actor_target, qf, qf_target, replay, rows[i],
-                         None if standard_normal is None else standard_normal[i], qf_adam[2],
-                         critic_lp),
-        critic_adam,
-        lambda obs: actor_grads(actor, qf, obs, actor_adam[2], qf_target, actor_lp,
-                                actor_linear=actor_linear, n_critics=n_critics, lowp=lowp, tau=tau),
-        actor_adam_,
-        soft_update)
+                         None if standard_normal is None else standard_normal[i], qf_adam[2]),
+        lambda i, g: adam_scaled_(qf, g, qf_adam[0], qf_adam[1], corrections[i, 0],
+                                  corrections[i, 1], betas, eps),
+        lambda obs: actor_grads(actor, qf, obs, actor_adam[2], qf_target, actor_linear=actor_linear,
+                                n_critics=n_critics, lowp=lowp, tau=tau),
+        lambda i, g: adam_scaled_(actor, g, actor_adam[0], actor_adam[1], corrections[i, 2],
+                                  corrections[i, 3], betas, eps),
+        actor, actor_target, tau)
     return q_total, a_total, None if act_obs is None else policy_mean(actor, act_obs, actor_linear)
 
 
@@ -642,7 +546,6 @@ def td3_steps(
     cpp_wrapper: bool = False,
     whole_graph: bool = False,
     act_obs: torch.Tensor | None = None,
-    bf16_weights: Bf16Weights | None = None,
 ) -> tuple[torch.Tensor, torch.Tensor | None, torch.Tensor | None]:
     """``len(pattern)`` TD3 updates in place (the maths of ``TD3.update``, eq. 15-23) for S
     seeds at once, sampling inside. Update ``i`` trains on the mini-batch at ``rows[i]``
@@ -661,8 +564,7 @@ def td3_steps(
     summed over the updates: (critic loss, mean Q_1) as (2, S), the actor loss (S,) or None
     when no update trained the actor, and with ``act_obs`` (S, N, d) the updated actor's
     actions for it (:func:`policy_mean`; inside the one graph, where the actor is still in
-    cache), else None. ``bf16_weights``: with ``whole_graph`` and ``lowp``, the products read
-    these kept bf16 copies and the graph keeps them written (:class:`Bf16Weights`); else unused."""
+    cache), else None."""
     if whole_graph:
         corrections = adam_corrections(int(qf_adam[2][0].item()), int(actor_adam[2][0].item()),
                                        pattern, critic_lr, actor_lr)
@@ -672,13 +574,9 @@ def td3_steps(
             tau=tau, betas=ADAM_BETAS, eps=ADAM_EPS, lowp=lowp)
         fn: Callable[..., Any] = (compiled(td3_updates, cpp_wrapper, **static) if compile_grads
                                   else functools.partial(td3_updates, **static))
-        kept = bf16_weights.current() if bf16_weights is not None and lowp else None
-        out = fn(actor, actor_target, qf, qf_target, actor_adam, qf_adam, list(replay),
-                 list(rows), None if standard_normal is None else list(standard_normal),
-                 corrections, act_obs, kept)
-        if bf16_weights is not None and kept is not None:
-            bf16_weights.written()
-        return out
+        return fn(actor, actor_target, qf, qf_target, actor_adam, qf_adam, list(replay),
+                  list(rows), None if standard_normal is None else list(standard_normal),
+                  corrections, act_obs)
     shared: dict[str, Any] = dict(actor_linear=actor_linear, n_critics=n_critics, lowp=lowp)
     critic_static: dict[str, Any] = dict(**shared, n_seeds=n_seeds, gamma=gamma,
                                          policy_noise=policy_noise, noise_clip=noise_clip)
@@ -695,7 +593,7 @@ def td3_steps(
         lambda i, g: adam_(qf, g, *qf_adam, lr=critic_lr, fused=fused_adam, count=False),
         lambda obs: ag(actor, qf, obs, actor_adam[2], qf_target),
         lambda i, g: adam_(actor, g, *actor_adam, lr=actor_lr, fused=fused_adam, count=False),
-        lambda: lerp_(actor_target, actor, tau))
+        actor, actor_target, tau)
     return q_total, a_total, None if act_obs is None else policy_mean(actor, act_obs, actor_linear)
 
 

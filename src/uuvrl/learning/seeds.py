@@ -87,10 +87,6 @@ class SeedBatchAgent:
                 setattr(rb, name, t[s])  # the buffer writes into the shared storage
             self.replays.append(rb)
         self.lowp = fast.resolve_matmul_dtype(cfg.matmul_dtype)
-        self.bf16_weights = (fast.Bf16Weights((self.actor, self.actor_target, self.qf, self.qf_target),
-                                              (False,) * 4)
-                             if self.lowp else None)
-        """The hidden weights' kept bf16 copies (used with ``algo.keep_bf16_weights``), or None."""
         self.n_critic_updates = 0
         self.switched = False
         self._stats = torch.zeros(3, self.n_seeds)
@@ -195,8 +191,7 @@ class SeedBatchAgent:
         rows = list((idx + self._row_offsets).flatten(1))
         q_sum, a_sum, _ = fast.td3_steps(
             self.actor, self.actor_target, self.qf, self.qf_target, self.actor_adam, self.qf_adam,
-            self._flat_storage, rows, None if noise is None else list(noise),
-            bf16_weights=self.bf16_weights if cfg.keep_bf16_weights else None, **settings)
+            self._flat_storage, rows, None if noise is None else list(noise), **settings)
         self._stats[0::2] += q_sum  # rows: critic loss, actor loss, mean Q_1
         if a_sum is not None:
             self._stats[1] += a_sum

@@ -44,22 +44,13 @@ def td_target(
 
 
 def make_adam(params: list[torch.nn.Parameter], lr: float, fused: bool) -> torch.optim.Adam:
-    """Adam, fused when asked for and available (same maths, one kernel per step). The fused
-    step does not move its parameters' version counters as the op-by-op step does; this one
-    does (a step hook), so that :class:`uuvrl.learning.fast.Bf16Weights` sees its writes."""
+    """Adam, fused when asked for and available (same maths, one kernel per step)."""
     if fused:
         try:
-            opt = torch.optim.Adam(params, lr=lr, fused=True)
+            return torch.optim.Adam(params, lr=lr, fused=True)
         except (RuntimeError, TypeError):  # pragma: no cover - builds without the fused kernel
             pass
-        else:
-            opt.register_step_post_hook(_mark_params_written)
-            return opt
     return torch.optim.Adam(params, lr=lr)
-
-
-def _mark_params_written(optimizer: torch.optim.Optimizer, *_: Any) -> None:
-    torch.autograd.graph.increment_version([p for g in optimizer.param_groups for p in g["params"]])
 
 
 def fast_settings(cfg: AlgoConfig, pattern: tuple[bool, ...], n_seeds: int, actor_linear: bool,
@@ -200,10 +191,8 @@ class TD3:
                 ens(self.qf), ens(self.qf_target))
 
     def _fast_state(self) -> tuple[Any, ...]:
-        """:meth:`_flat`, both optimisers' Adam state lists and the kept bf16 weights
-        (:class:`uuvrl.learning.fast.Bf16Weights`, or None with float32 products), cached;
-        rebuilt when a checkpoint load (or the reference path) has replaced the optimisers'
-        state tensors."""
+        """:meth:`_flat` and both optimisers' Adam state lists, cached; rebuilt when a
+        checkpoint load (or the reference path) has replaced the optimisers' state tensors."""
         c = getattr(self, "_fast_cache", None)
         if c is not None:
             a_state, q_state = self.actor_optimizer.state, self.qf_optimizer.state
@@ -211,10 +200,8 @@ class TD3:
                     and q_state.get(c[2][0], {}).get("exp_avg") is c[5][0][0]):
                 return c
         actor, actor_target, qf, qf_target = self._flat()
-        kept = (fast.Bf16Weights((actor, actor_target, qf, qf_target), (True, True, False, False))
-                if self.lowp else None)
         c = (actor, actor_target, qf, qf_target, fast.adam_state(self.actor_optimizer, actor),
-             fast.adam_state(self.qf_optimizer, qf), kept)
+             fast.adam_state(self.qf_optimizer, qf))
         self._fast_cache = c
         return c
 
@@ -231,7 +218,7 @@ class TD3:
                 noise.append(torch.randn((1, cfg.batch_size, self.act_dim), generator=self.generator))
         pattern = tuple(not critic_only and (self.n_critic_updates + i + 1) % cfg.policy_delay == 0
                         for i in range(n_updates))
-        actor, actor_target, qf, qf_target, actor_adam, qf_adam, kept = self._fast_state()
+        actor, actor_target, qf, qf_target, actor_adam, qf_adam = self._fast_state()
         settings = fast_settings(cfg, pattern, 1, True, self.qf.n_critics, self.lowp)
         # one seed: the buffers (capacity, ...) are already the flattened layout, rows = indices
         buffers = (replay.obs, replay.actions, replay.rewards, replay.next_obs, replay.terminated)
@@ -239,7 +226,7 @@ class TD3:
         act_obs = next_obs[None] if next_obs is not None and in_graph else None
         q_sum, a_sum, acts = fast.td3_steps(
             actor, actor_target, qf, qf_target, actor_adam, qf_adam, buffers, idx, noise or None,
-            act_obs=act_obs, bf16_weights=kept if cfg.keep_bf16_weights else None, **settings)
+            act_obs=act_obs, **settings)
         if acts is not None and next_obs is not None:
             self._prepared = (next_obs, acts[0])
         n_actor = sum(pattern)
