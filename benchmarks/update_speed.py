@@ -15,7 +15,11 @@ the trainer sets it (``train.keep_freed_memory``; ``--glibc-defaults`` leaves it
                                       [--json results/bench/update_speed.json]
 
 ``--acting`` times the one-graph update with the action that follows it instead (the next
-action computed inside the graph, ``algo.act_in_update``, or by a separate forward pass).
+action computed inside the graph, ``algo.act_in_update``, or by a separate forward pass);
+``--switch KEY`` the one-graph update with the boolean ``algo.KEY`` off and on (with
+``--seeds`` too), e.g. ``stack_critic_forward`` (the target critics' and the critics' forward
+passes as one). ``--threads 2`` runs everything on two torch threads (start Python with
+``OMP_WAIT_POLICY=ACTIVE``, see docs/speed.md).
 """
 
 from __future__ import annotations
@@ -54,6 +58,11 @@ ACTING: dict[str, dict[str, Any]] = {
 }
 """With ``--acting``, instead: each call is one env step's updates and the action that follows
 (``TD3.act`` on the observation handed to the update), ms per env step."""
+
+
+def switch_variants(key: str) -> dict[str, dict[str, Any]]:
+    """With ``--switch KEY``, instead: the one-graph update with ``algo.KEY`` off and on."""
+    return {f"one graph, algo.{key}=false": {key: False}, f"one graph, algo.{key}=true": {key: True}}
 OBS, ACT = 6, 4
 
 
@@ -81,11 +90,17 @@ def main() -> None:
                     help="time each env step's updates with the action that follows, the next "
                          "action computed in the update's graph or by a separate forward pass "
                          "(one seed)")
+    ap.add_argument("--switch", metavar="KEY",
+                    help="time the one-graph update with the boolean algo.KEY off and on")
+    ap.add_argument("--threads", type=int, default=1, help="torch threads")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
+    if args.switch is not None and not isinstance(getattr(AlgoConfig(), args.switch, None), bool):
+        ap.error(f"--switch {args.switch}: not a boolean algo key")
     if args.acting and args.seeds > 1:
         ap.error("--acting times one seed's TD3 (leave --seeds at 1)")
     process_settings()
+    torch.set_num_threads(args.threads)
     kept = False if args.glibc_defaults else keep_freed_memory()
     base = AlgoConfig(name="td3", actor_hidden=tuple(ACTOR), critic_hidden=tuple(CRITIC),
                       batch_size=100, buffer_size=args.rows, m_min=0, compile=True)
@@ -116,8 +131,9 @@ def main() -> None:
 
         def use(kw: dict[str, Any]) -> None:
             td3.cfg = dataclasses.replace(base, **kw)
-    variants = ({k: ({"compile_whole_update": True, **kw}, False) for k, kw in ACTING.items()}
-                if args.acting else VARIANTS)
+    compare = ACTING if args.acting else switch_variants(args.switch) if args.switch else None
+    variants = (VARIANTS if compare is None else
+                {k: ({"compile_whole_update": True, **kw}, False) for k, kw in compare.items()})
     t0 = time.perf_counter()
     for kw, _ in variants.values():  # compile every graph outside the rounds
         use(kw)
@@ -160,13 +176,15 @@ def main() -> None:
         write_json(args.json, {
             "command": " ".join([Path(sys.executable).name, *sys.argv]),
             "rows": args.rows, "seeds": args.seeds, "keep_freed_memory": kept,
+            "threads": args.threads, "omp_wait_policy": os.environ.get("OMP_WAIT_POLICY"),
             "torch": torch.__version__,
             "ms_per_update": {k: {str(n): {"median": med[k][n], "rounds": ms[k][n]} for n in v}
                               for k, v in ms.items()},
             "minor_page_faults_per_update": {k: {str(n): v[n] for n in v}
                                              for k, v in faults.items()},
-            "acting": args.acting,
-            ("speedup_over_separate_act" if args.acting else "speedup_over_two_graphs"): {
+            "acting": args.acting, "switch": args.switch,
+            ("speedup_over_separate_act" if args.acting else
+             "speedup_over_switch_off" if args.switch else "speedup_over_two_graphs"): {
                 k: {str(n): med[old][n] / med[k][n] for n in (1, 4)} for k in variants},
         })
         print(f"wrote {args.json}")
