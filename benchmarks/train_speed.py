@@ -54,13 +54,10 @@ LEVERS: dict[str, list[str]] = {
     "+ bf16 hidden products": ["algo.compile=false", "algo.matmul_dtype=auto"],
     "+ torch.compile (inductor's Python wrapper)": [
         "algo.compile=true", "algo.matmul_dtype=auto", "algo.compile_cpp_wrapper=false",
-        "algo.compile_whole_update=false", "algo.stack_critic_forward=false"],
-    "+ inductor's C++ wrapper": [
-        "algo.compile=true", "algo.compile_whole_update=false", "algo.stack_critic_forward=false"],
-    "+ each step's updates as one graph": [
-        "algo.compile=true", "algo.act_in_update=false", "algo.stack_critic_forward=false"],
-    "+ the next action computed in that graph": ["algo.compile=true", "algo.stack_critic_forward=false"],
-    "+ target critics and critics in one forward pass (the default fast path)": ["algo.compile=true"],
+        "algo.compile_whole_update=false"],
+    "+ inductor's C++ wrapper": ["algo.compile=true", "algo.compile_whole_update=false"],
+    "+ each step's updates as one graph": ["algo.compile=true", "algo.act_in_update=false"],
+    "+ the next action computed in that graph (the default fast path)": ["algo.compile=true"],
 }
 """Our variants, each adding one lever to the one above (config overrides)."""
 TWO_THREADS = {"fast path, 2 torch threads": ["algo.compile=true", "train.torch_threads=2"]}

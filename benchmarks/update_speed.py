@@ -17,9 +17,8 @@ the trainer sets it (``train.keep_freed_memory``; ``--glibc-defaults`` leaves it
 ``--acting`` times the one-graph update with the action that follows it instead (the next
 action computed inside the graph, ``algo.act_in_update``, or by a separate forward pass);
 ``--switch KEY`` the one-graph update with the boolean ``algo.KEY`` off and on (with
-``--seeds`` too), e.g. ``stack_critic_forward`` (the target critics' and the critics' forward
-passes as one). ``--threads 2`` runs everything on two torch threads (start Python with
-``OMP_WAIT_POLICY=ACTIVE``, see docs/speed.md).
+``--seeds`` too), e.g. ``act_in_update``. ``--threads 2`` runs everything on two torch
+threads (start Python with ``OMP_WAIT_POLICY=ACTIVE``, see docs/speed.md).
 """
 
 from __future__ import annotations

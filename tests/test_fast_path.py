@@ -110,60 +110,6 @@ def test_matmul_dtype_auto_falls_back_without_native_bf16(monkeypatch: pytest.Mo
         fast.resolve_matmul_dtype("fp16")
 
 
-@pytest.mark.parametrize("kw", [{}, {"name": "ddpg", "twin_critics": False,
-                                     "target_smoothing": False, "policy_delay": 1},
-                                {"compile_whole_update": False}])
-def test_stacked_critic_forward_gives_the_same_update(kw: dict[str, object]) -> None:
-    base = {"actor_hidden": (32, 24), "critic_hidden": (40, 30), "batch_size": 50,
-            "matmul_dtype": "bfloat16", "compile_whole_update": True, **kw}
-    apart, stacked = (TD3(OBS, ACT, AlgoConfig(**{**base, "stack_critic_forward": on}), seed=3)  # type: ignore[arg-type]
-                      for on in (False, True))
-    rb_apart, rb_stacked = filled_replay(), filled_replay()
-    for n in (1, 4, 3):
-        apart.train(rb_apart, n)
-        stacked.train(rb_stacked, n)
-    a, b = state(apart), state(stacked)
-    for k in a:
-        torch.testing.assert_close(b[k], a[k], rtol=1e-6, atol=1e-7, msg=k)
-    sa, sb = apart.pop_stats(), stacked.pop_stats()
-    for k in sa:
-        assert sb[k] == pytest.approx(sa[k], rel=1e-6), k
-
-
-def test_seed_batch_with_stacked_critic_forward_gives_the_same_update() -> None:
-    from uuvrl.learning.seeds import SeedBatchAgent
-    batches = [SeedBatchAgent(OBS, ACT, AlgoConfig(
-        name="td3", actor_hidden=(32, 24), critic_hidden=(40, 30), batch_size=50,
-        matmul_dtype="bfloat16", compile_whole_update=True, stack_critic_forward=on), [3, 7])
-        for on in (False, True)]
-    for b in batches:
-        for s, rb in enumerate(b.replays):
-            src = filled_replay(seed=s)
-            rb.add(src.obs[: src.size], src.actions[: src.size], src.rewards[: src.size],
-                   src.next_obs[: src.size], src.terminated[: src.size])
-        for n in (1, 4, 3):
-            b.train(n)
-    for name in ("actor", "actor_target", "qf", "qf_target"):
-        for p, q in zip(getattr(batches[0], name), getattr(batches[1], name)):
-            torch.testing.assert_close(q, p, rtol=1e-6, atol=1e-7, msg=name)
-    torch.testing.assert_close(batches[1]._stats, batches[0]._stats, rtol=1e-6, atol=1e-7)
-
-
-def test_stacked_critic_forward_is_one_product_per_layer() -> None:
-    from uuvrl.learning import fast
-    g = torch.Generator().manual_seed(0)
-    qt, q = ([(torch.randn(2, i, o, generator=g) * 0.3, torch.randn(2, 1, o, generator=g))
-              for i, o in ((10, 40), (40, 30), (30, 1))] for _ in range(2))
-    layers, weights = fast._stacked_critics(qt, q)
-    assert [w.shape for w, _ in layers] == [(4, 10, 40), (2, 40, 30), (4, 30, 1)]
-    assert len(weights) == 1 and weights[0].dtype == torch.bfloat16
-    assert torch.equal(weights[0], torch.cat([qt[1][0], q[1][0]]).to(torch.bfloat16))
-    x = torch.randn(4, 50, 10, generator=g)
-    out, _ = fast.mlp_forward(x, layers, True, weights)
-    assert torch.equal(out[:2], fast.mlp_forward(x[:2], qt, True)[0])  # the targets' half
-    assert torch.equal(out[2:], fast.mlp_forward(x[2:], q, True)[0])
-
-
 def test_manual_bc_step_equals_autograd_bc() -> None:
     from uuvrl.learning import fast
     from uuvrl.learning.bc import BehaviourCloning
@@ -441,20 +387,5 @@ def test_fast_path_follows_optimiser_state_replaced_by_a_load() -> None:
     ref.train(rb_ref, 3)
     fst.train(rb_fst, 3)
     a, b = state(ref), state(fst)
-    for k in a:
-        torch.testing.assert_close(b[k], a[k], rtol=1e-5, atol=1e-6, msg=k)
-
-
-@pytest.mark.slow
-def test_compiled_stacked_critic_forward_gives_the_same_update() -> None:
-    base = {"actor_hidden": (32, 24), "critic_hidden": (40, 30), "batch_size": 50,
-            "matmul_dtype": "bfloat16", "compile": True}
-    apart, stacked = (TD3(OBS, ACT, AlgoConfig(**{**base, "stack_critic_forward": on}), seed=3)  # type: ignore[arg-type]
-                      for on in (False, True))
-    rb_apart, rb_stacked = filled_replay(), filled_replay()
-    for n in (1, 4):
-        apart.train(rb_apart, n)
-        stacked.train(rb_stacked, n)
-    a, b = state(apart), state(stacked)
     for k in a:
         torch.testing.assert_close(b[k], a[k], rtol=1e-5, atol=1e-6, msg=k)

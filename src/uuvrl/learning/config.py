@@ -115,10 +115,6 @@ class AlgoConfig:
         True, "the one-graph update also computes the next env step's action (float32, the "
         "actor just updated, still in cache) instead of a separate forward pass (same actions)"
     )
-    stack_critic_forward: bool = _f(
-        True, "with bf16 products: each update's target-critic and critic forward passes as "
-        "one pass over both stacked (one product per layer with twice the groups)"
-    )
     matmul_dtype: Literal["float32", "bfloat16", "auto"] = _f(
         "auto", "fast update's hidden products: auto = bf16 where the CPU has AMX/AVX512-BF16"
     )

@@ -107,23 +107,19 @@ class Saved:
 
 
 def mlp_forward(
-    x: torch.Tensor, layers: Sequence[Layer], lowp: bool = False,
-    lowp_weights: Sequence[torch.Tensor] | None = None,
+    x: torch.Tensor, layers: Sequence[Layer], lowp: bool = False
 ) -> tuple[torch.Tensor, Saved]:
     """Stacked MLP with ReLU between layers: x (G, B, in) -> (pre-activation output (G, B, out),
     what :func:`mlp_backward` needs). Products accumulate in float32 (oneDNN's bf16 kernels
-    accumulate in float32 and round the result once). ``lowp_weights``: the bf16 layers'
-    weights already in bf16 (row-major), used instead of rounding ``layers``' own."""
+    accumulate in float32 and round the result once)."""
     saved = Saved()
     h = x
     n = len(layers)
-    given = iter(lowp_weights) if lowp_weights is not None else None
     for i, (w, b) in enumerate(layers):
         saved.inputs.append(h)
         if _lowp_layer(i, n, lowp):
             # contiguous bf16 weights: a transposed view (the actor's nn.Linear) runs ~2x slower
-            h_lp = h.to(BF16)
-            w_lp = next(given) if given is not None else row_major(w.to(BF16))
+            h_lp, w_lp = h.to(BF16), row_major(w.to(BF16))
             saved.lowp.append((h_lp, w_lp))
             z = torch.matmul(h_lp, w_lp).to(torch.float32) + b
         else:
@@ -349,21 +345,6 @@ def _critic_input(obs: torch.Tensor, actions: torch.Tensor, n_critics: int) -> t
     return torch.cat([obs, actions], dim=-1).repeat_interleave(n_critics, dim=0)
 
 
-def _stacked_critics(qt_layers: Sequence[Layer], q_layers: Sequence[Layer]) -> tuple[
-        list[Layer], list[torch.Tensor]]:
-    """The target critics' and the critics' layers stacked on the group axis (targets first)
-    for one bf16 forward pass of both, and the bf16 weights of its bf16 layers (rounded and
-    stacked in one pass). The float32 weights of those layers are not used by that pass: the
-    targets' stand in for them."""
-    n = len(q_layers)
-    hidden = [_lowp_layer(i, n, True) for i in range(n)]
-    layers = [(wt if lp else torch.cat([wt, w]), torch.cat([bt, b]))
-              for lp, (wt, bt), (w, b) in zip(hidden, qt_layers, q_layers)]
-    weights = [row_major(torch.cat([wt.to(BF16), w.to(BF16)]))
-               for lp, (wt, _), (w, _) in zip(hidden, qt_layers, q_layers) if lp]
-    return layers, weights
-
-
 def gather(replay: Sequence[torch.Tensor], rows: torch.Tensor, n_seeds: int) -> list[torch.Tensor]:
     """Mini-batches (S, B, ...) of each replay field: ``replay`` = flattened buffers
     (S * capacity, ...), ``rows`` (S * B,) = seed * capacity + index."""
@@ -386,17 +367,13 @@ def critic_grads(
     policy_noise: float,
     noise_clip: float,
     lowp: bool,
-    stack_critics: bool = False,
 ) -> tuple[list[torch.Tensor], torch.Tensor, torch.Tensor]:
     """Eq. 15-20 for S seeds: (gradients of ``qf`` (flat), stats (2, S): each seed's critic
     loss and mean Q_1, the batch's observations (S, B, d) for the actor step). Pure but for
     one side effect: the critics' Adam step counts ``qf_steps`` + 1 (:func:`count_`, for the
     Adam step that follows). The batch is gathered here (:func:`gather`: inside the compiled
-    graph when compiled); ``standard_normal`` (S, B, a) or None (no smoothing).
-    ``stack_critics`` (with ``lowp``): the target critics' and the critics' forward passes run
-    as one pass over both, stacked on the group axis (one product per layer with twice the
-    groups: 1.2-1.4x faster here than two for the hidden layers' shapes; the same values). The
-    TD target is float32 whatever ``lowp`` (its products' outputs are float32)."""
+    graph when compiled); ``standard_normal`` (S, B, a) or None (no smoothing). The TD target is
+    float32 whatever ``lowp`` (its products' outputs are float32)."""
     with torch.no_grad():
         count_(qf_steps)
         obs, actions, rewards, next_obs, terminated = gather(replay, rows, n_seeds)
@@ -405,22 +382,13 @@ def critic_grads(
         if standard_normal is not None:
             noise = (standard_normal * policy_noise).clamp(-noise_clip, noise_clip)
             next_a = (next_a + noise).clamp(-1.0, 1.0)
-        qt_layers, q_layers = as_layers(qf_target, False), as_layers(qf, False)
-        qt_in, q_in = _critic_input(next_obs, next_a, n_critics), _critic_input(obs, actions, n_critics)
-        if lowp and stack_critics:
-            g = q_in.shape[0]
-            both, both_lp = _stacked_critics(qt_layers, q_layers)
-            out, saved_both = mlp_forward(torch.cat([qt_in, q_in]), both, lowp, both_lp)
-            q_next, q = out[:g], out[g:]
-            saved = Saved()  # backward runs through the critics' half only
-            saved.inputs = [h[g:] for h in saved_both.inputs]
-            saved.lowp = [None if lp is None else (lp[0][g:], lp[1][g:]) for lp in saved_both.lowp]
-        else:
-            q_next = mlp_forward(qt_in, qt_layers, lowp)[0]
-            q, saved = mlp_forward(q_in, q_layers, lowp)
+        qt_layers = as_layers(qf_target, False)
+        q_next = mlp_forward(_critic_input(next_obs, next_a, n_critics), qt_layers, lowp)[0]
         q_next = q_next.view(n_seeds, n_critics, batch).min(dim=1).values
         y = rewards + gamma * (1.0 - terminated) * q_next  # (S, B)
         # d/dq of sum_j mean_B (q_j - y)^2
+        q_layers = as_layers(qf, False)
+        q, saved = mlp_forward(_critic_input(obs, actions, n_critics), q_layers, lowp)
         td = q.view(n_seeds, n_critics, batch) - y[:, None]
         qf_loss = td.square().mean(dim=-1).sum(dim=-1)  # (S,): each seed's own loss
         mean_q = q.view(n_seeds, n_critics, batch)[:, 0].mean(dim=-1)
@@ -519,7 +487,6 @@ def td3_updates(
     betas: tuple[float, float],
     eps: float,
     lowp: bool,
-    stack_critics: bool = False,
 ) -> tuple[torch.Tensor, torch.Tensor | None, torch.Tensor | None]:
     """Every update of ``pattern`` in one function (one compiled graph under
     :func:`compiled`): the maths of :func:`td3_steps`' loop, with Adam written out
@@ -527,11 +494,10 @@ def td3_updates(
     ``corrections`` (U, 4)) so that nothing leaves the graph: inductor then fuses each Adam
     step with the bf16 casts and soft updates that read its result, and the graph is entered
     once per env step instead of twice per actor update. With ``act_obs`` (S, N, d) it also
-    returns the updated actor's actions for it (:func:`policy_mean`), else None.
-    ``stack_critics``: see :func:`critic_grads`."""
+    returns the updated actor's actions for it (:func:`policy_mean`), else None."""
     critic = functools.partial(critic_grads, n_seeds=n_seeds, actor_linear=actor_linear,
                                n_critics=n_critics, gamma=gamma, policy_noise=policy_noise,
-                               noise_clip=noise_clip, lowp=lowp, stack_critics=stack_critics)
+                               noise_clip=noise_clip, lowp=lowp)
     q_total, a_total = _update_loop(
         pattern,
         lambda i: critic(actor_target, qf, qf_target, replay, rows[i],
@@ -580,7 +546,6 @@ def td3_steps(
     cpp_wrapper: bool = False,
     whole_graph: bool = False,
     act_obs: torch.Tensor | None = None,
-    stack_critics: bool = False,
 ) -> tuple[torch.Tensor, torch.Tensor | None, torch.Tensor | None]:
     """``len(pattern)`` TD3 updates in place (the maths of ``TD3.update``, eq. 15-23) for S
     seeds at once, sampling inside. Update ``i`` trains on the mini-batch at ``rows[i]``
@@ -599,14 +564,14 @@ def td3_steps(
     summed over the updates: (critic loss, mean Q_1) as (2, S), the actor loss (S,) or None
     when no update trained the actor, and with ``act_obs`` (S, N, d) the updated actor's
     actions for it (:func:`policy_mean`; inside the one graph, where the actor is still in
-    cache), else None. ``stack_critics``: see :func:`critic_grads` (with ``lowp``)."""
+    cache), else None."""
     if whole_graph:
         corrections = adam_corrections(int(qf_adam[2][0].item()), int(actor_adam[2][0].item()),
                                        pattern, critic_lr, actor_lr)
         static: dict[str, Any] = dict(
             pattern=tuple(pattern), n_seeds=n_seeds, actor_linear=actor_linear,
             n_critics=n_critics, gamma=gamma, policy_noise=policy_noise, noise_clip=noise_clip,
-            tau=tau, betas=ADAM_BETAS, eps=ADAM_EPS, lowp=lowp, stack_critics=stack_critics)
+            tau=tau, betas=ADAM_BETAS, eps=ADAM_EPS, lowp=lowp)
         fn: Callable[..., Any] = (compiled(td3_updates, cpp_wrapper, **static) if compile_grads
                                   else functools.partial(td3_updates, **static))
         return fn(actor, actor_target, qf, qf_target, actor_adam, qf_adam, list(replay),
@@ -614,8 +579,7 @@ def td3_steps(
                   corrections, act_obs)
     shared: dict[str, Any] = dict(actor_linear=actor_linear, n_critics=n_critics, lowp=lowp)
     critic_static: dict[str, Any] = dict(**shared, n_seeds=n_seeds, gamma=gamma,
-                                         policy_noise=policy_noise, noise_clip=noise_clip,
-                                         stack_critics=stack_critics)
+                                         policy_noise=policy_noise, noise_clip=noise_clip)
     actor_static: dict[str, Any] = dict(**shared, tau=tau)
     cg: Callable[..., Any] = (compiled(critic_grads, cpp_wrapper, **critic_static) if compile_grads
                               else functools.partial(critic_grads, **critic_static))

@@ -64,7 +64,6 @@ def fast_settings(cfg: AlgoConfig, pattern: tuple[bool, ...], n_seeds: int, acto
         compile_grads=bool(cfg.compile), cpp_wrapper=cfg.compile_cpp_wrapper,
         whole_graph=bool(cfg.compile if cfg.compile_whole_update is None
                          else cfg.compile_whole_update),
-        stack_critics=cfg.stack_critic_forward,
     )
 
 

@@ -59,8 +59,7 @@ RESUMABLE_KEYS = (
     "train.episodes", "train.checkpoint_every", "train.progress_bar", "train.tensorboard",
     "train.torch_threads", "train.sim_threads", "train.flush_denormal", "algo.fused_adam",
     "algo.fast_update", "algo.compile", "algo.matmul_dtype", "algo.compile_cpp_wrapper",
-    "algo.compile_whole_update", "algo.act_in_update", "algo.stack_critic_forward",
-    "train.keep_freed_memory",
+    "algo.compile_whole_update", "algo.act_in_update", "train.keep_freed_memory",
 )
 """Config keys a resumed run may change (everything else must match the checkpoint)."""
 
