@@ -1,11 +1,11 @@
 """Where a paper-preset RL env step's time goes: the update's compiled graph against the rest.
 
 Runs ``configs/paper/task1-il-td3.yaml`` in one process (the 101 imitation episodes, then RL at
-the preset's 4 updates per step), skips the first RL episodes (compiling), then plays
-``--steps`` RL env steps with the trainer's own loop (``Trainer.run_episode``'s calls, timed
-one by one) and reports, per env step: acting, the env step, the replay write, the
-observation tensor, the learning step, and inside it the compiled update graph's call (the
-graph timed by wrapping ``fast.compiled``'s functions).
+the preset's 4 updates per step), skips the first RL episodes (compiling), then plays whole
+RL episodes of at least ``--steps`` env steps with ``Trainer.run_episode`` and reports, per env
+step: acting, the env step, the replay write, the learning step, and inside it the compiled
+update graph's call (each timed by wrapping the trainer's agent, env and replay methods and
+``fast.compiled``'s functions), and the rest of the loop.
 
     python benchmarks/preset_step_parts.py [--threads 1] [--steps 1800] [--json out.json]
     OMP_WAIT_POLICY=ACTIVE python benchmarks/preset_step_parts.py --threads 2
@@ -23,7 +23,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import torch
 
 from uuvrl.io import write_json
@@ -33,23 +32,18 @@ from uuvrl.learning.trainer import Trainer
 
 ROOT = Path(__file__).resolve().parents[1]
 PRESET = ROOT / "configs/paper/task1-il-td3.yaml"
-PARTS = ("act", "env step", "replay write", "observation tensor", "learning step")
 
 
-def timed_compiled(acc: dict[str, float]) -> Any:
-    """``fast.compiled`` whose functions add their wall time to ``acc["graph"]``."""
-    real = fast.compiled
+def timed(fn: Any, acc: dict[str, float], key: str) -> Any:
+    """``fn`` adding its wall time to ``acc[key]``."""
+    acc.setdefault(key, 0.0)
 
-    def compiled(*args: Any, **kw: Any) -> Any:
-        fn = real(*args, **kw)
-
-        def call(*a: Any) -> Any:
-            t0 = time.perf_counter()
-            out = fn(*a)
-            acc["graph"] += time.perf_counter() - t0
-            return out
-        return call
-    return compiled
+    def call(*a: Any, **kw: Any) -> Any:
+        t0 = time.perf_counter()
+        out = fn(*a, **kw)
+        acc[key] += time.perf_counter() - t0
+        return out
+    return call
 
 
 def main() -> None:
@@ -59,54 +53,41 @@ def main() -> None:
     ap.add_argument("--skip", type=int, default=3, help="RL episodes played before timing")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
-    acc = {"graph": 0.0}
-    fast.compiled = timed_compiled(acc)  # type: ignore[assignment]
+    acc: dict[str, float] = {}
+    real_compiled = fast.compiled
+    fast.compiled = lambda *a, **kw: timed(real_compiled(*a, **kw), acc, "graph")  # type: ignore[assignment]
     cfg = load_config(PRESET, [f"train.torch_threads={args.threads}", "train.progress_bar=false",
                                "train.checkpoint_every=0", "train.tensorboard=false"])
-    parts = np.zeros(len(PARTS))
     with tempfile.TemporaryDirectory() as tmp:
         tr = Trainer(cfg, tmp)
-        agent, replay, env = tr.agent, tr.replay, tr.env
         rl_episodes = 0
         while rl_episodes < args.skip:  # the imitation phase, then the first RL episodes
             phase, _, _ = tr.run_episode()
-            agent.end_episode(replay)
+            tr.agent.end_episode(tr.replay)
             tr.episode += 1
             rl_episodes += phase == "rl"
+        parts = {"act": (tr.agent, "act"), "env step": (tr.env, "step"),
+                 "replay write": (tr.replay, "add"), "learning step": (tr.agent, "learn_step")}
+        for key, (obj, name) in parts.items():  # the instance's methods, timed
+            setattr(obj, name, timed(getattr(obj, name), acc, key))
         acc["graph"], steps, t_start = 0.0, 0, time.perf_counter()
-        while steps < args.steps:  # Trainer.run_episode's RL loop, each call timed
-            agent.begin_episode(replay)
-            obs, _ = env.reset(seed=tr.episode)
-            obs_t = torch.from_numpy(np.asarray(obs, np.float32))[None]
-            done = False
-            while not done:
-                t0 = time.perf_counter()
-                action = agent.act(obs_t)[0].numpy()
-                t1 = time.perf_counter()
-                next_obs, reward, terminated, truncated, _ = env.step(action)
-                t2 = time.perf_counter()
-                replay.add(obs, action, float(reward), next_obs, bool(terminated))
-                t3 = time.perf_counter()
-                done = terminated or truncated
-                obs_t = torch.from_numpy(np.asarray(next_obs, np.float32))[None]
-                t4 = time.perf_counter()
-                agent.learn_step(replay, None if done else obs_t)
-                t5 = time.perf_counter()
-                parts += (t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4)
-                steps += 1
-                obs = next_obs
-            agent.end_episode(replay)
+        while steps < args.steps:
+            phase, _, n = tr.run_episode()
+            tr.agent.end_episode(tr.replay)
             tr.episode += 1
+            steps += n
+            assert phase == "rl", phase
         wall = time.perf_counter() - t_start
-    us: dict[str, float] = {k: float(v) / steps * 1e6 for k, v in zip(PARTS, parts)}
+    us = {k: acc[k] / steps * 1e6 for k in parts}
     us["graph (inside the learning step)"] = acc["graph"] / steps * 1e6
     us["rest of the learning step"] = us["learning step"] - us["graph (inside the learning step)"]
-    us["loop"] = wall / steps * 1e6 - sum(parts) / steps * 1e6
+    us["rest of the loop (resets, observation tensors, episode ends)"] = (
+        wall - sum(acc[k] for k in parts)) / steps * 1e6
     total = wall / steps * 1e6
     print(f"{args.threads} torch thread(s), OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY')}: "
           f"{total / 1e3:.3f} ms per RL env step over {steps} steps")
     for k, v in us.items():
-        print(f"  {k:34s} {v:8.0f} us  ({v / total:6.1%})")
+        print(f"  {k:56s} {v:8.0f} us  ({v / total:6.1%})")
     print(f"  outside the graph {total - us['graph (inside the learning step)']:.0f} us")
     if args.json:
         write_json(args.json, {

@@ -11,13 +11,14 @@ networks, batch 100, bf16 products where the CPU has them, one thread, and glibc
 the trainer sets it (``train.keep_freed_memory``; ``--glibc-defaults`` leaves it alone: the
 4-update graph then ran into page faults in some processes and not in others).
 
-    python benchmarks/update_speed.py [--rounds 3] [--rows 120000] [--seeds 1] [--acting]
+    python benchmarks/update_speed.py [--rounds 3] [--rows 120000] [--seeds 1] [--threads 1]
+                                      [--acting | --switch KEY]
                                       [--json results/bench/update_speed.json]
 
 ``--acting`` times the one-graph update with the action that follows it instead (the next
 action computed inside the graph, ``algo.act_in_update``, or by a separate forward pass);
 ``--switch KEY`` the one-graph update with the boolean ``algo.KEY`` off and on (with
-``--seeds`` too), e.g. ``act_in_update``. ``--threads 2`` runs everything on two torch
+``--seeds`` too), e.g. ``compile_cpp_wrapper``. ``--threads 2`` runs everything on two torch
 threads (start Python with ``OMP_WAIT_POLICY=ACTIVE``, see docs/speed.md).
 """
 
@@ -62,6 +63,8 @@ ACTING: dict[str, dict[str, Any]] = {
 def switch_variants(key: str) -> dict[str, dict[str, Any]]:
     """With ``--switch KEY``, instead: the one-graph update with ``algo.KEY`` off and on."""
     return {f"one graph, algo.{key}=false": {key: False}, f"one graph, algo.{key}=true": {key: True}}
+
+
 OBS, ACT = 6, 4
 
 
@@ -96,6 +99,8 @@ def main() -> None:
     args = ap.parse_args()
     if args.switch is not None and not isinstance(getattr(AlgoConfig(), args.switch, None), bool):
         ap.error(f"--switch {args.switch}: not a boolean algo key")
+    if args.acting and args.switch:
+        ap.error("--acting and --switch each choose the variants: give one of them")
     if args.acting and args.seeds > 1:
         ap.error("--acting times one seed's TD3 (leave --seeds at 1)")
     process_settings()
