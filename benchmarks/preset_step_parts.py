@@ -25,13 +25,12 @@ from typing import Any
 
 import torch
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from preset_fraction import PRESET
 from uuvrl.io import write_json
 from uuvrl.learning import fast
 from uuvrl.learning.config import load_config
 from uuvrl.learning.trainer import Trainer
-
-ROOT = Path(__file__).resolve().parents[1]
-PRESET = ROOT / "configs/paper/task1-il-td3.yaml"
 
 
 def timed(fn: Any, acc: dict[str, float], key: str) -> Any:
