@@ -34,16 +34,14 @@ from uuvrl.ocean import CurrentProfile, make_current
 from uuvrl.simulator import Simulator, StepResult
 from uuvrl.tasks import SCENARIOS, TASK_STATE_NAMES, Task, get_task, task_state_indices
 from uuvrl.tasks.base import REWARD_TERMS, TaskKernels
+from uuvrl.tasks.ids import env_registrations
 from uuvrl.thrusters import ThrusterFault
 from uuvrl.vehicles import Vehicle, get_vehicle
 
 FloatArray = NDArray[np.float64]
 
-ENV_IDS: dict[str, dict[str, str]] = {
-    "uuvrl/DepthAttitude-v0": {"task": "depth-attitude", "vehicle": "odin"},
-    "uuvrl/DepthTracking-v0": {"task": "depth-tracking", "vehicle": "odin"},
-    "uuvrl/BlueROV2DepthAttitude-v0": {"task": "depth-attitude", "vehicle": "bluerov2-heavy"},
-}
+ENV_IDS: dict[str, dict[str, str]] = env_registrations()
+"""Registered Gymnasium ids and their options (from the one task table, :mod:`uuvrl.tasks.ids`)."""
 INFO_KEYS: tuple[str, ...] = (
     "state", "t", "thrust_command_n", "thrust_applied_n", "reference", "reward_terms",
 )

@@ -22,15 +22,13 @@ from pathlib import Path
 from typing import Any
 
 from uuvrl.experiments.sweep import RunSpec, baseline_spec, run_id_for, run_sweep, write_json
+from uuvrl.tasks.ids import TASK_SPECS, task_spec
 
 ALGORITHMS = ("il-td3", "td3", "ddpg")
 LONGEST_FIRST = ("td3", "ddpg", "il-td3")
 """Training order: IL-TD3's imitation phase is cheap, so two workers end together this way."""
 ALGO_LABELS = {"il-td3": "IL-TD3", "td3": "TD3", "ddpg": "DDPG"}
-TASK_SCENARIOS: dict[str, tuple[str, ...]] = {
-    "task1": ("task1-normal", "task1-current", "task1-fault"),
-    "task2": ("task2-normal", "task2-current", "task2-fault"),
-}
+TASK_SCENARIOS: dict[str, tuple[str, ...]] = {t.key: t.paper_scenarios for t in TASK_SPECS}
 CAMPAIGN_FILE = "campaign.json"
 QUICK_OVERRIDES: dict[str, Any] = {
     "env.max_steps": 40, "train.episodes": 12, "algo.actor_hidden": [32, 32],
@@ -158,4 +156,4 @@ def settings_of(out_dir: str | Path) -> tuple[CampaignSettings, str]:
 
 def tasks_arg(values: Sequence[str]) -> tuple[str, ...]:
     """``--tasks task1 task2`` or ``--tasks 1 2`` -> ("task1", "task2")."""
-    return tuple(v if v.startswith("task") else f"task{v}" for v in values)
+    return tuple(task_spec(v).key for v in values)

@@ -22,9 +22,7 @@ from uuvrl.controllers.base import Controller
 from uuvrl.experiments.episode import EpisodeRecord, run_episode
 from uuvrl.experiments.metrics import episode_metrics
 from uuvrl.experiments.scenarios import Scenario
-
-TASK_OF_ENV = {"uuvrl/DepthAttitude-v0": "depth-attitude", "uuvrl/DepthTracking-v0": "depth-tracking",
-               "uuvrl/BlueROV2DepthAttitude-v0": "depth-attitude"}
+from uuvrl.tasks.ids import env_task
 
 
 @dataclass(frozen=True)
@@ -62,7 +60,11 @@ def load_controller(spec: str | Path) -> LoadedController:
     env_options = {k: opts[k] for k in ("observation",) if opts.get(k) is not None}
     env_options["dt"] = float(meta["dt_s"])
     label = str(meta.get("algorithm", "policy")).upper()
-    task = TASK_OF_ENV.get(str(meta.get("env_id")), meta.get("task"))
+    task: str | None
+    try:
+        task = env_task(str(meta.get("env_id")))[0].name
+    except ValueError:
+        task = meta.get("task")
     return LoadedController(ctrl, label, {"task": task, **env_options}, str(path))
 
 

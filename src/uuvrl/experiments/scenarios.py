@@ -30,13 +30,13 @@ from typing import Any
 import yaml
 
 from uuvrl.ocean import CURRENT_NAMES
+from uuvrl.tasks.ids import TASK_SPECS, task_spec
 from uuvrl.thrusters import ThrusterFault
 
 TASK_ENV_IDS: dict[tuple[str, str], str] = {
-    ("depth-attitude", "odin"): "uuvrl/DepthAttitude-v0",
-    ("depth-tracking", "odin"): "uuvrl/DepthTracking-v0",
-    ("depth-attitude", "bluerov2-heavy"): "uuvrl/BlueROV2DepthAttitude-v0",
+    (t.name, vehicle): eid for t in TASK_SPECS for vehicle, eid in t.env_ids.items()
 }
+"""(task name, vehicle) -> Gymnasium id, from the one task table (:mod:`uuvrl.tasks.ids`)."""
 
 
 class ScenarioError(ValueError):
@@ -82,7 +82,7 @@ class Scenario:
     def control_period_s(self) -> float:
         if self.dt is not None:
             return self.dt
-        return 0.1 if self.task == "depth-attitude" else 0.5
+        return task_spec(self.task).dt_s
 
     @property
     def n_steps(self) -> int:
@@ -95,7 +95,7 @@ class Scenario:
         end = self.n_steps * self.control_period_s
         if self.window_s is not None:
             return (float(self.window_s[0]), float(self.window_s[1]))
-        return (10.0, end) if self.task == "depth-attitude" else (0.0, end)
+        return (task_spec(self.task).window_start_s, end)
 
     def env_kwargs(self) -> dict[str, Any]:
         """Keyword options for ``gymnasium.make(self.env_id, **kwargs)``."""

@@ -51,6 +51,7 @@ from typing import Any
 import yaml
 
 from uuvrl.io import atomic_write_text, write_json
+from uuvrl.tasks.ids import TASK_SPECS
 
 RESULT_FILE = "result.json"
 """Written last by :func:`run_one`: its presence (status ok, same fingerprint) marks a run done."""
@@ -58,7 +59,8 @@ RUNS_DIR = "runs"
 GRID_KEYS = ("name", "base", "set", "grid", "runs", "seeds", "scenarios", "evaluation", "baselines",
              "search", "workers")
 """Top-level keys a grid file may hold."""
-SCENARIO_TASK = {"task1": "depth-attitude", "task2": "depth-tracking"}
+SCENARIO_TASK = {t.key: t.name for t in TASK_SPECS}
+"""Config task key -> the scenarios' task name (from :mod:`uuvrl.tasks.ids`)."""
 """Training config ``env.task`` -> the scenario task it is evaluated on."""
 SINGLE_THREAD_ENV = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "NUMBA_NUM_THREADS": "1",
                      "OPENBLAS_NUM_THREADS": "1"}

@@ -18,12 +18,12 @@ from typing import Any, Literal
 
 import yaml
 
+from uuvrl.tasks.ids import TASK_KEYS, task_spec
+
 ALGORITHMS = ("il-td3", "td3", "ddpg")
 COMPILE_AUTO_UPDATES = 20_000
 """``algo.compile: null`` compiles when a run plans at least this many TD3 updates."""
-TASKS = ("task1", "task2")
-TASK_ENV_IDS = {"task1": "uuvrl/DepthAttitude-v0", "task2": "uuvrl/DepthTracking-v0"}
-"""Default Gymnasium id per task."""
+TASKS = TASK_KEYS
 
 
 def _f(default: Any, doc: str) -> Any:
@@ -37,7 +37,7 @@ def _f(default: Any, doc: str) -> Any:
 class EnvConfig:
     """Which environment the agent trains in (options passed to ``gymnasium.make``)."""
 
-    task: Literal["task1", "task2"] = _f("task1", "paper task: task1 depth+attitude, task2 depth tracking")
+    task: str = _f("task1", "paper task: task1 depth+attitude, task2 depth tracking (uuvrl.tasks.ids)")
     id: str | None = _f(None, "Gymnasium id; null = the task's default env")
     scenario: str = _f("random", "env scenario for training (random initial/target states)")
     current: str | None = _f(None, "ocean current profile name (e.g. paper-task1); null = none")
@@ -48,6 +48,12 @@ class EnvConfig:
     early_termination: bool | None = _f(
         None, "end episodes in the reward's terminal case; null = env default (on for random)"
     )
+
+    def __post_init__(self) -> None:
+        try:  # any spelling of the task (task1, 1, depth-attitude) is stored as its key
+            object.__setattr__(self, "task", task_spec(self.task).key)
+        except ValueError as err:
+            raise ValueError(f"env.task: {err}") from None
 
     def make_kwargs(self) -> dict[str, Any]:
         """Keyword arguments for ``gymnasium.make`` (nulls left to the env's defaults)."""
@@ -62,7 +68,7 @@ class EnvConfig:
 
     @property
     def env_id(self) -> str:
-        return self.id or TASK_ENV_IDS[self.task]
+        return self.id or task_spec(self.task).default_env_id
 
 
 @dataclass(frozen=True)
