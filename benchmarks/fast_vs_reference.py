@@ -4,7 +4,7 @@ IL-TD3 on task 1 (paper networks, batch 100, 4 updates per step) in a SHORT run:
 ``--max-steps`` steps, ``--m-min`` imitation transitions, ``--episodes`` in all, for seeds
 0..n-1 in each arm:
 
-- ``reference``: autograd update, float32, no compile, denormals kept (``algo.fast_update=false``);
+- ``reference``: autograd update, float32, no compile, denormals kept (``speed.fast_update=false``);
 - ``fast``: the fast update with bf16 hidden products (where the CPU has them) and
   ``torch.compile``, denormals flushed (every speed switch on);
 - ``seed-batch`` (optional): the fast path with all seeds trained as one batch
@@ -43,10 +43,10 @@ from uuvrl.learning.trainer import Trainer
 
 ROOT = Path(__file__).resolve().parents[1]
 ARMS = {
-    "reference": ["algo.fast_update=false", "algo.compile=false", "algo.matmul_dtype=float32",
-                  "train.flush_denormal=false"],
-    "fast": ["algo.fast_update=true", "algo.compile=true", "algo.matmul_dtype=auto",
-             "train.flush_denormal=true"],
+    "reference": ["speed.fast_update=false", "speed.compile=false", "speed.matmul_dtype=float32",
+                  "speed.flush_denormal=false"],
+    "fast": ["speed.fast_update=true", "speed.compile=true", "speed.matmul_dtype=auto",
+             "speed.flush_denormal=true"],
 }
 
 

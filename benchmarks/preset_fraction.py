@@ -1,6 +1,6 @@
 """A fraction of the paper preset run, with and without a setting, alternating processes.
 
-Settings that act on the whole process (the allocator: ``train.keep_freed_memory``) cannot be
+Settings that act on the whole process (the allocator: ``speed.keep_freed_memory``) cannot be
 switched inside one benchmark process, and the full preset takes half an hour; this runs the
 first ``--episodes`` episodes of ``configs/paper/task1-il-td3.yaml`` (101 imitation episodes,
 then RL at the preset's 4 updates per step) as ``uuvrl train`` subprocesses, the variants
@@ -8,8 +8,8 @@ alternating ``--repeats`` times, and reports for each the time per RL env step a
 RL episode (which compiles) from its progress.csv, and the process's minor page faults and
 system time.
 
-    python benchmarks/preset_fraction.py --set train.keep_freed_memory=false \
-        --set train.keep_freed_memory=true
+    python benchmarks/preset_fraction.py --set speed.keep_freed_memory=false \
+        --set speed.keep_freed_memory=true
     OMP_WAIT_POLICY=ACTIVE python benchmarks/preset_fraction.py --set train.torch_threads=1 \
         --set train.torch_threads=2
 
@@ -38,7 +38,7 @@ PRESET = ROOT / "configs/paper/task1-il-td3.yaml"
 def run(override: str, episodes: int, out: Path) -> dict[str, float]:
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     subprocess.run([sys.executable, "-m", "uuvrl", "train", str(PRESET), "--episodes", str(episodes),
-                    "--set", "algo.compile=true", "--set", "train.progress_bar=false",
+                    "--set", "speed.compile=true", "--set", "train.progress_bar=false",
                     "--set", "train.tensorboard=false", "--set", override, "--out", str(out)],
                    check=True, stdout=subprocess.DEVNULL)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -56,7 +56,7 @@ def run(override: str, episodes: int, out: Path) -> dict[str, float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--set", action="append", required=True, dest="sets",
-                    help="one override per variant (KEY=VALUE), e.g. train.keep_freed_memory=false")
+                    help="one override per variant (KEY=VALUE), e.g. speed.keep_freed_memory=false")
     ap.add_argument("--episodes", type=int, default=106)
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--json", type=Path)

@@ -61,7 +61,7 @@ def main() -> None:
         tr = Trainer(cfg, tmp)
         rl_episodes = 0
         while rl_episodes < args.skip:  # the imitation phase, then the first RL episodes
-            phase, _, _ = tr.run_episode()
+            phase = tr.run_episode()[0].phase
             tr.agent.end_episode(tr.replay)
             tr.episode += 1
             rl_episodes += phase == "rl"
@@ -71,7 +71,8 @@ def main() -> None:
             setattr(obj, name, timed(getattr(obj, name), acc, key))
         acc["graph"], steps, t_start = 0.0, 0, time.perf_counter()
         while steps < args.steps:
-            phase, _, n = tr.run_episode()
+            end = tr.run_episode()[0]
+            phase, n = end.phase, end.steps
             tr.agent.end_episode(tr.replay)
             tr.episode += 1
             steps += n

@@ -6,7 +6,7 @@ per env step, compiled bf16 update), runs two 600-step episodes to warm up, then
 steps (600) for the time per update.
 
     python benchmarks/profile_update.py [--rows 30] [--kernel-profile]
-    python benchmarks/profile_update.py --updates 400 --kernel-profile --set algo.compile_cpp_wrapper=false
+    python benchmarks/profile_update.py --updates 400 --kernel-profile --set speed.compile_cpp_wrapper=false
 
 ``--updates N`` profiles N single updates back to back instead of an episode (no env steps in
 between), and lists each product shape's time per call (``aten::bmm`` grouped by shape) beside
@@ -32,7 +32,7 @@ from train_speed import Ours
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--rows", type=int, default=30)
-    ap.add_argument("--set", action="append", default=["algo.compile=true"],
+    ap.add_argument("--set", action="append", default=["speed.compile=true"],
                     help="config overrides of the profiled variant (default: compiled fast path)")
     ap.add_argument("--kernel-profile", action="store_true",
                     help="also time each of inductor's generated C++ kernels (rows graph_N_cpp_...)")
@@ -146,7 +146,7 @@ def print_products(prof: Any, n_updates: int) -> None:
             if e.key == "aten::bmm" and e.input_shapes and len(e.input_shapes) >= 2]
     if not rows:
         print("  none recorded: inductor's C++ wrapper calls them unseen; add "
-              "--set algo.compile_cpp_wrapper=false")
+              "--set speed.compile_cpp_wrapper=false")
     for e in rows:
         a, b = e.input_shapes[0], e.input_shapes[1]
         # hidden-to-hidden products run in bf16 (matmul_dtype auto): no dimension is the obs,

@@ -45,22 +45,22 @@ CRITIC = [400, 300, 200]
 
 LEVERS: dict[str, list[str]] = {
     "reference (autograd, fused Adam)": [
-        "algo.fast_update=false", "algo.compile=false", "algo.matmul_dtype=float32",
-        "train.flush_denormal=false"],
+        "speed.fast_update=false", "speed.compile=false", "speed.matmul_dtype=float32",
+        "speed.flush_denormal=false"],
     "+ denormals flushed": [
-        "algo.fast_update=false", "algo.compile=false", "algo.matmul_dtype=float32"],
+        "speed.fast_update=false", "speed.compile=false", "speed.matmul_dtype=float32"],
     "+ fast update (hand backward, sampling inside)": [
-        "algo.compile=false", "algo.matmul_dtype=float32"],
-    "+ bf16 hidden products": ["algo.compile=false", "algo.matmul_dtype=auto"],
+        "speed.compile=false", "speed.matmul_dtype=float32"],
+    "+ bf16 hidden products": ["speed.compile=false", "speed.matmul_dtype=auto"],
     "+ torch.compile (inductor's Python wrapper)": [
-        "algo.compile=true", "algo.matmul_dtype=auto", "algo.compile_cpp_wrapper=false",
-        "algo.compile_whole_update=false"],
-    "+ inductor's C++ wrapper": ["algo.compile=true", "algo.compile_whole_update=false"],
-    "+ each step's updates as one graph": ["algo.compile=true", "algo.act_in_update=false"],
-    "+ the next action computed in that graph (the default fast path)": ["algo.compile=true"],
+        "speed.compile=true", "speed.matmul_dtype=auto", "speed.compile_cpp_wrapper=false",
+        "speed.compile_whole_update=false"],
+    "+ inductor's C++ wrapper": ["speed.compile=true", "speed.compile_whole_update=false"],
+    "+ each step's updates as one graph": ["speed.compile=true", "speed.act_in_update=false"],
+    "+ the next action computed in that graph (the default fast path)": ["speed.compile=true"],
 }
 """Our variants, each adding one lever to the one above (config overrides)."""
-TWO_THREADS = {"fast path, 2 torch threads": ["algo.compile=true", "train.torch_threads=2"]}
+TWO_THREADS = {"fast path, 2 torch threads": ["speed.compile=true", "train.torch_threads=2"]}
 """With ``--two-threads``: the fast path with two threads (helps only on an idle machine)."""
 SB3_TWO_THREADS = "Stable-Baselines3 TD3, 2 torch threads"
 """With ``--two-threads``: SB3 at torch's default thread count here, the like-for-like peer."""
@@ -92,7 +92,7 @@ class Ours:
         self.cfg = td3_config(warmup, *overrides)
         self.trainer = Trainer(self.cfg, tmp)
         process_settings()  # the Trainer set its own; keep every variant alike ...
-        self.flush = self.cfg.train.flush_denormal  # ... except the denormal lever itself
+        self.flush = self.cfg.speed.flush_denormal  # ... except the denormal lever itself
         self.threads = self.cfg.train.torch_threads  # ... and the thread count
         while len(self.trainer.replay) < warmup:
             self.trainer.run_episode()
@@ -104,7 +104,7 @@ class Ours:
         torch.set_num_threads(self.threads)
         done, t0 = 0, time.perf_counter()
         while done < steps:
-            _, _, n = self.trainer.run_episode()
+            n = self.trainer.run_episode()[0].steps
             self.trainer.episode += 1
             done += n
         rate = done / (time.perf_counter() - t0)
@@ -147,19 +147,20 @@ class Peer:
 
 def seed_batch_worker(n_seeds: int, seconds: float, warmup: int, extra: list[str]) -> float:
     """Seed-steps/s of one process training ``n_seeds`` seeds as a batch (after warm-up)."""
-    from uuvrl.learning.seeds import SeedBatchTrainer
+    from uuvrl.learning.seeds import SeedBatchAgent
 
     process_settings()
-    cfg = td3_config(warmup, *extra)
+    cfg = td3_config(warmup, *extra, f"train.n_seeds={n_seeds}")
     torch.set_num_threads(cfg.train.torch_threads)
     with tempfile.TemporaryDirectory() as tmp:
-        tr = SeedBatchTrainer(cfg, tmp, n_seeds)
-        agent, envs = tr.agent, tr.envs
+        tr = Trainer(cfg, tmp)
+        agent, envs = tr.lanes, [lane.env for lane in tr.lanes_state]
+        assert isinstance(agent, SeedBatchAgent)
         obs = np.stack([e.reset(seed=k)[0] for k, e in enumerate(envs)]).astype(np.float32)
 
         def tick() -> None:
             phase = agent.phase()
-            acts = agent.act(torch.from_numpy(obs), phase).numpy()
+            acts = agent.act_all(torch.from_numpy(obs), phase).numpy()
             for s, e in enumerate(envs):
                 nxt, r, term, trunc, _ = e.step(acts[s])
                 agent.replays[s].add(obs[s], acts[s], float(r), nxt, bool(term))

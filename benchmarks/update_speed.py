@@ -8,7 +8,7 @@ rounds alternate; ``--seeds S`` times an S-seed batch instead (``seeds.SeedBatch
 time per call of all seeds). The replay holds ``--rows`` random transitions (default: the
 presets' full 120,000-row buffer, whose gathers miss the caches as in a preset run). Paper
 networks, batch 100, bf16 products where the CPU has them, one thread, and glibc's malloc set as
-the trainer sets it (``train.keep_freed_memory``; ``--glibc-defaults`` leaves it alone: the
+the trainer sets it (``speed.keep_freed_memory``; ``--glibc-defaults`` leaves it alone: the
 4-update graph then ran into page faults in some processes and not in others).
 
     python benchmarks/update_speed.py [--rounds 3] [--rows 120000] [--seeds 1] [--threads 1]
@@ -16,7 +16,7 @@ the trainer sets it (``train.keep_freed_memory``; ``--glibc-defaults`` leaves it
                                       [--json results/bench/update_speed.json]
 
 ``--acting`` times the one-graph update with the action that follows it instead (the next
-action computed inside the graph, ``algo.act_in_update``, or by a separate forward pass);
+action computed inside the graph, ``speed.act_in_update``, or by a separate forward pass);
 ``--switch KEY`` the one-graph update with the boolean ``algo.KEY`` off and on (with
 ``--seeds`` too), e.g. ``compile_cpp_wrapper``. ``--threads 2`` runs everything on two torch
 threads (start Python with ``OMP_WAIT_POLICY=ACTIVE``, see docs/speed.md).
@@ -40,10 +40,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from timing import median_call_s
 from train_speed import ACTOR, CRITIC, process_settings
 from uuvrl.io import write_json
-from uuvrl.learning.config import AlgoConfig
+from uuvrl.learning.config import AlgoConfig, SpeedConfig
+from uuvrl.learning.process import keep_freed_memory
 from uuvrl.learning.replay import ReplayBuffer
 from uuvrl.learning.td3 import TD3
-from uuvrl.learning.trainer import keep_freed_memory
 
 VARIANTS: dict[str, tuple[dict[str, Any], bool]] = {
     "two gradient graphs, torch's fused Adam between": ({"compile_whole_update": False}, False),
@@ -54,15 +54,15 @@ VARIANTS: dict[str, tuple[dict[str, Any], bool]] = {
 draws and maths, one graph per update)."""
 ACTING: dict[str, dict[str, Any]] = {
     "one graph, then the next action by a separate forward pass": {"act_in_update": False},
-    "one graph that also computes the next action (algo.act_in_update)": {"act_in_update": True},
+    "one graph that also computes the next action (speed.act_in_update)": {"act_in_update": True},
 }
 """With ``--acting``, instead: each call is one env step's updates and the action that follows
 (``TD3.act`` on the observation handed to the update), ms per env step."""
 
 
 def switch_variants(key: str) -> dict[str, dict[str, Any]]:
-    """With ``--switch KEY``, instead: the one-graph update with ``algo.KEY`` off and on."""
-    return {f"one graph, algo.{key}=false": {key: False}, f"one graph, algo.{key}=true": {key: True}}
+    """With ``--switch KEY``, instead: the one-graph update with ``speed.KEY`` off and on."""
+    return {f"one graph, speed.{key}=false": {key: False}, f"one graph, speed.{key}=true": {key: True}}
 
 
 OBS, ACT = 6, 4
@@ -87,18 +87,18 @@ def main() -> None:
                          "its own --rows replay")
     ap.add_argument("--glibc-defaults", action="store_true",
                     help="leave glibc's malloc at its defaults instead of what the trainer sets "
-                         "by default (train.keep_freed_memory)")
+                         "by default (speed.keep_freed_memory)")
     ap.add_argument("--acting", action="store_true",
                     help="time each env step's updates with the action that follows, the next "
                          "action computed in the update's graph or by a separate forward pass "
                          "(one seed)")
     ap.add_argument("--switch", metavar="KEY",
-                    help="time the one-graph update with the boolean algo.KEY off and on")
+                    help="time the one-graph update with the boolean speed.KEY off and on")
     ap.add_argument("--threads", type=int, default=1, help="torch threads")
     ap.add_argument("--json", type=Path)
     args = ap.parse_args()
-    if args.switch is not None and not isinstance(getattr(AlgoConfig(), args.switch, None), bool):
-        ap.error(f"--switch {args.switch}: not a boolean algo key")
+    if args.switch is not None and not isinstance(getattr(SpeedConfig(), args.switch, None), bool):
+        ap.error(f"--switch {args.switch}: not a boolean speed key")
     if args.acting and args.switch:
         ap.error("--acting and --switch each choose the variants: give one of them")
     if args.acting and args.seeds > 1:
@@ -107,11 +107,12 @@ def main() -> None:
     torch.set_num_threads(args.threads)
     kept = False if args.glibc_defaults else keep_freed_memory()
     base = AlgoConfig(name="td3", actor_hidden=tuple(ACTOR), critic_hidden=tuple(CRITIC),
-                      batch_size=100, buffer_size=args.rows, m_min=0, compile=True)
+                      batch_size=100, buffer_size=args.rows, m_min=0)
+    speed = SpeedConfig(compile=True)
     if args.seeds > 1:
         from uuvrl.learning.seeds import SeedBatchAgent
 
-        agent = SeedBatchAgent(OBS, ACT, base, list(range(args.seeds)))
+        agent = SeedBatchAgent(OBS, ACT, base, list(range(args.seeds)), speed=speed)
         for s, rb in enumerate(agent.replays):
             src = filled_replay(args.rows, seed=s)
             rb.add(src.obs, src.actions, src.rewards, src.next_obs, src.terminated)
@@ -120,9 +121,9 @@ def main() -> None:
             agent.train(n)
 
         def use(kw: dict[str, Any]) -> None:
-            agent.cfg = dataclasses.replace(base, **kw)
+            agent.speed = dataclasses.replace(speed, **kw)
     else:
-        td3 = TD3(OBS, ACT, base, seed=0)
+        td3 = TD3(OBS, ACT, base, seed=0, speed=speed)
         replay = filled_replay(args.rows)
         next_obs = torch.randn(1, OBS)
 
@@ -134,7 +135,7 @@ def main() -> None:
                 td3.train(replay, n)
 
         def use(kw: dict[str, Any]) -> None:
-            td3.cfg = dataclasses.replace(base, **kw)
+            td3.speed = dataclasses.replace(speed, **kw)
     compare = ACTING if args.acting else switch_variants(args.switch) if args.switch else None
     variants = (VARIANTS if compare is None else
                 {k: ({"compile_whole_update": True, **kw}, False) for k, kw in compare.items()})

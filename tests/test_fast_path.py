@@ -7,7 +7,7 @@ import math
 import pytest
 import torch
 
-from uuvrl.learning.config import AlgoConfig
+from uuvrl.learning.config import algo_and_speed
 from uuvrl.learning.replay import ReplayBuffer
 from uuvrl.learning.td3 import TD3
 
@@ -26,9 +26,9 @@ def filled_replay(n: int = 400, seed: int = 0) -> ReplayBuffer:
 def pair(**kw: object) -> tuple[TD3, TD3]:
     """The same agent twice: reference path and fast path."""
     base = dict(actor_hidden=(32, 24), critic_hidden=(40, 30), batch_size=50, matmul_dtype="float32")
-    ref = TD3(OBS, ACT, AlgoConfig(**{**base, **kw, "fast_update": False}), seed=3)  # type: ignore[arg-type]
-    fst = TD3(OBS, ACT, AlgoConfig(**{**base, **kw, "fast_update": True}), seed=3)  # type: ignore[arg-type]
-    return ref, fst
+    a_ref, s_ref = algo_and_speed(**{**base, **kw, "fast_update": False})
+    a_fst, s_fst = algo_and_speed(**{**base, **kw, "fast_update": True})
+    return TD3(OBS, ACT, a_ref, seed=3, speed=s_ref), TD3(OBS, ACT, a_fst, seed=3, speed=s_fst)
 
 
 def state(agent: TD3) -> dict[str, torch.Tensor]:
@@ -142,11 +142,11 @@ def copy_actor(a: torch.nn.Module) -> torch.nn.Module:
 @pytest.mark.parametrize("whole", [None, True])
 def test_seed_batch_equals_separate_fast_runs(whole: bool | None) -> None:
     from uuvrl.learning.seeds import SeedBatchAgent
-    cfg = AlgoConfig(name="td3", actor_hidden=(32, 24), critic_hidden=(40, 30), batch_size=50,
+    cfg, speed = algo_and_speed(name="td3", actor_hidden=(32, 24), critic_hidden=(40, 30), batch_size=50,
                      matmul_dtype="float32", compile_whole_update=whole)
     seeds = [3, 7]
-    batch = SeedBatchAgent(OBS, ACT, cfg, seeds)
-    singles = [TD3(OBS, ACT, cfg, seed=s) for s in seeds]
+    batch = SeedBatchAgent(OBS, ACT, cfg, seeds, speed=speed)
+    singles = [TD3(OBS, ACT, cfg, seed=s, speed=speed) for s in seeds]
     rbs = [filled_replay(seed=s) for s in seeds]
     for s, rb in enumerate(rbs):  # same transitions and sampling stream as the single runs
         batch.replays[s].add(rb.obs[: rb.size], rb.actions[: rb.size], rb.rewards[: rb.size],
@@ -173,11 +173,11 @@ def test_seed_batch_equals_separate_fast_runs(whole: bool | None) -> None:
 def test_seed_batch_critic_warmup_equals_separate_il_td3_runs() -> None:
     from uuvrl.learning.il_td3 import ILTD3
     from uuvrl.learning.seeds import SeedBatchAgent
-    cfg = AlgoConfig(name="il-td3", actor_hidden=(32, 24), critic_hidden=(40, 30), batch_size=50,
+    cfg, speed = algo_and_speed(name="il-td3", actor_hidden=(32, 24), critic_hidden=(40, 30), batch_size=50,
                      matmul_dtype="float32", m_min=100, critic_warmup_updates=150, updates_per_step=2)
     seeds = [3, 7]
-    batch = SeedBatchAgent(OBS, ACT, cfg, seeds)
-    singles = [ILTD3(OBS, ACT, cfg, seed=s) for s in seeds]
+    batch = SeedBatchAgent(OBS, ACT, cfg, seeds, speed=speed)
+    singles = [ILTD3(OBS, ACT, cfg, seed=s, speed=speed) for s in seeds]
     rbs = [filled_replay(seed=s) for s in seeds]
     for s, rb in enumerate(rbs):
         batch.replays[s].add(rb.obs[: rb.size], rb.actions[: rb.size], rb.rewards[: rb.size],
@@ -238,13 +238,13 @@ def test_compile_auto_follows_the_planned_number_of_updates() -> None:
     from uuvrl.learning.config import COMPILE_AUTO_UPDATES, apply_overrides, load_config
     root = Path(__file__).resolve().parents[1]
     paper = load_config(root / "configs/paper/task1-il-td3.yaml")
-    assert paper.algo.compile is None
+    assert paper.speed.compile is None
     assert paper.planned_updates() == (400 * 600 - 60_000) * 4  # 300 RL episodes x 600 x 4
-    assert paper.resolved_algo().compile is True
+    assert paper.resolved_speed().compile is True
     small = apply_overrides(paper, SMALL)
-    assert small.planned_updates() < COMPILE_AUTO_UPDATES and small.resolved_algo().compile is False
-    forced = apply_overrides(small, ["algo.compile=true"])
-    assert forced.resolved_algo().compile is True
+    assert small.planned_updates() < COMPILE_AUTO_UPDATES and small.resolved_speed().compile is False
+    forced = apply_overrides(small, ["speed.compile=true"])
+    assert forced.resolved_speed().compile is True
 
 
 @pytest.mark.parametrize("kw", [{"compile_whole_update": True},
@@ -257,7 +257,7 @@ def test_actions_computed_in_the_update_equal_a_separate_forward_pass(kw: dict[s
     import dataclasses
 
     _, fst = pair(**kw)
-    plain = TD3(OBS, ACT, dataclasses.replace(fst.cfg, act_in_update=False), seed=3)
+    plain = TD3(OBS, ACT, fst.cfg, seed=3, speed=dataclasses.replace(fst.speed, act_in_update=False))
     rb_a, rb_b = filled_replay(), filled_replay()
     nxt = torch.randn(1, OBS, generator=torch.Generator().manual_seed(9))
     fst.train(rb_a, 1, next_obs=nxt)
@@ -295,14 +295,14 @@ def test_trainer_acts_with_the_update_s_actions_and_learns_the_same() -> None:
     base = config_from_dict({
         "env": {"task": "task1", "scenario": "random", "max_steps": 60},
         "algo": {"name": "td3", "actor_hidden": [32, 24], "critic_hidden": [40, 30],
-                 "batch_size": 32, "warmup_steps": 60, "compile": False,
-                 "compile_whole_update": True, "matmul_dtype": "float32"},
+                 "batch_size": 32, "warmup_steps": 60},
+        "speed": {"compile": False, "compile_whole_update": True, "matmul_dtype": "float32"},
         "train": {"episodes": 4, "progress_bar": False, "tensorboard": False,
                   "checkpoint_every": 0},
     })
     def run(on: bool) -> tuple[list[tuple[float, float]], int]:
         with tempfile.TemporaryDirectory() as tmp:
-            tr = Trainer(apply_overrides(base, [f"algo.act_in_update={str(on).lower()}"]), tmp)
+            tr = Trainer(apply_overrides(base, [f"speed.act_in_update={str(on).lower()}"]), tmp)
             td3, used = tr.agent.td3, []
             act = td3.act
 

@@ -10,7 +10,7 @@ import torch
 from torch import nn
 
 from uuvrl.learning.bc import BehaviourCloning, bc_regression_loss, l2_penalty
-from uuvrl.learning.config import AlgoConfig
+from uuvrl.learning.config import AlgoConfig, algo_and_speed
 from uuvrl.learning.il_td3 import ILTD3, make_agent
 from uuvrl.learning.networks import Actor, Critic, EnsembleCritic
 from uuvrl.learning.replay import Batch, ReplayBuffer
@@ -29,7 +29,8 @@ def _set_linear(lin: nn.Linear, w: list[list[float]], b: list[float]) -> None:
 
 def _tiny_td3(**kw: object) -> TD3:
     """obs_dim 2, act_dim 1: actor_target a = tanh(0.5 s0 - s1 + 0.1), critics Q_j = w_j . [s, a] + b_j."""
-    agent = TD3(2, 1, AlgoConfig(**{**TINY, **kw}), seed=0)  # type: ignore[arg-type]
+    algo, speed = algo_and_speed(**{**TINY, **kw})
+    agent = TD3(2, 1, algo, seed=0, speed=speed)
     _set_linear(agent.actor_target.net[0], [[0.5, -1.0]], [0.1])
     with torch.no_grad():
         w = agent.qf_target.weights[0]  # (n, 3, 1)
@@ -115,8 +116,9 @@ def _params(m: nn.Module) -> list[torch.Tensor]:
 
 
 def test_delayed_actor_update_and_soft_targets() -> None:
-    agent = TD3(2, 1, AlgoConfig(actor_hidden=(8,), critic_hidden=(8,), batch_size=16, tau=0.1,
-                                 fused_adam=False), seed=0)
+    algo, speed = algo_and_speed(actor_hidden=(8,), critic_hidden=(8,), batch_size=16, tau=0.1,
+                                 fused_adam=False)
+    agent = TD3(2, 1, algo, seed=0, speed=speed)
     rb = _filled_replay()
     actor0, qf0 = _params(agent.actor), _params(agent.qf)
     actor_t0, qf_t0 = _params(agent.actor_target), _params(agent.qf_target)
@@ -135,7 +137,8 @@ def test_delayed_actor_update_and_soft_targets() -> None:
 
 
 def test_ddpg_updates_actor_every_step() -> None:
-    agent = TD3(2, 1, AlgoConfig(actor_hidden=(8,), critic_hidden=(8,), fused_adam=False, **DDPG), seed=0)  # type: ignore[arg-type]
+    algo, speed = algo_and_speed(actor_hidden=(8,), critic_hidden=(8,), fused_adam=False, **DDPG)
+    agent = TD3(2, 1, algo, seed=0, speed=speed)
     rb = _filled_replay()
     agent.train(rb, 3)
     assert agent.n_actor_updates == 3
@@ -269,9 +272,9 @@ def test_replay_sampling_is_seeded_and_partial_fill_bounded() -> None:
 
 
 def test_il_td3_phases_bc_then_switch_copies_actor_to_target() -> None:
-    cfg = AlgoConfig(actor_hidden=(8,), critic_hidden=(8,), m_min=50, buffer_size=100,
-                     batch_size=8, bc_batch_size=8, bc_iterations=3, fused_adam=False)
-    agent = make_agent(2, 1, cfg, seed=0)
+    cfg, speed = algo_and_speed(actor_hidden=(8,), critic_hidden=(8,), m_min=50, buffer_size=100,
+                                batch_size=8, bc_batch_size=8, bc_iterations=3, fused_adam=False)
+    agent = make_agent(2, 1, cfg, seed=0, speed=speed)
     assert isinstance(agent, ILTD3)
     rb = ReplayBuffer(100, 2, 1, seed=0)
     assert agent.begin_episode(rb) == "imitation"
@@ -299,8 +302,9 @@ def test_il_td3_phases_bc_then_switch_copies_actor_to_target() -> None:
 
 
 def test_td3_agent_warms_up_with_uniform_actions() -> None:
-    cfg = AlgoConfig(actor_hidden=(8,), critic_hidden=(8,), warmup_steps=20, fused_adam=False, name="td3")
-    agent = make_agent(2, 3, cfg, seed=0)
+    cfg, speed = algo_and_speed(actor_hidden=(8,), critic_hidden=(8,), warmup_steps=20, fused_adam=False,
+                                name="td3")
+    agent = make_agent(2, 3, cfg, seed=0, speed=speed)
     assert isinstance(agent, TD3Agent)
     rb = ReplayBuffer(100, 2, 3)
     assert agent.begin_episode(rb) == "warmup"
@@ -312,9 +316,10 @@ def test_td3_agent_warms_up_with_uniform_actions() -> None:
 
 @pytest.mark.parametrize("fast_update", [False, True])
 def test_critic_warmup_trains_only_the_critics_and_counts_no_update(fast_update: bool) -> None:
-    base = AlgoConfig(actor_hidden=(8,), critic_hidden=(8,), batch_size=8, m_min=40, fused_adam=False,
-                      fast_update=fast_update, matmul_dtype="float32", critic_warmup_updates=700)
-    agent = make_agent(2, 1, base, seed=0)
+    base, speed = algo_and_speed(actor_hidden=(8,), critic_hidden=(8,), batch_size=8, m_min=40,
+                                 fused_adam=False, fast_update=fast_update, matmul_dtype="float32",
+                                 critic_warmup_updates=700)
+    agent = make_agent(2, 1, base, seed=0, speed=speed)
     assert isinstance(agent, ILTD3)
     rb = ReplayBuffer(100, 2, 1)
     rb.add(np.ones((50, 2)), np.full((50, 1), 0.5), np.ones(50), np.ones((50, 2)), np.zeros(50))

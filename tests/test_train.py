@@ -21,7 +21,8 @@ from uuvrl.learning.config import (
     load_config,
 )
 from uuvrl.learning.export import load_actor, torch_thrust
-from uuvrl.learning.trainer import CSV_COLUMNS, Trainer
+from uuvrl.learning.run_folder import PROGRESS_COLUMNS as CSV_COLUMNS
+from uuvrl.learning.trainer import Trainer
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = [
@@ -72,7 +73,7 @@ def test_config_errors_name_the_key(tmp_path: Path) -> None:
         config_from_dict({"algo": {"batch_size": "many"}})
     with pytest.raises(ValueError, match=r"unknown config section 'agent'.*env, algo, train"):
         config_from_dict({"agent": {}})
-    with pytest.raises(ValueError, match=r"algo\.name.*one of 'il-td3', 'td3', 'ddpg'"):
+    with pytest.raises(ValueError, match=r"algo\.name.*'sac'.*one of (?=.*'il-td3')(?=.*'td3')(?=.*'ddpg')"):
         config_from_dict({"algo": {"name": "sac"}})
     with pytest.raises(ValueError, match=r"train\.tensorboard.*a boolean"):
         apply_overrides(Config(), ["train.tensorboard=3"])
@@ -279,7 +280,7 @@ def test_process_threads_keep_numba_idle_and_torch_at_its_setting() -> None:
         "import warnings, torch, uuvrl\n"
         "from numba.np.ufunc import parallel\n"
         "from uuvrl.learning.config import config_from_dict\n"
-        "from uuvrl.learning.trainer import set_process_threads\n"
+        "from uuvrl.learning.process import set_process_threads\n"
         "torch.get_num_threads()\n"  # starts torch's pool first
         "with warnings.catch_warnings(record=True) as w:\n"
         "    warnings.simplefilter('always')\n"
@@ -326,25 +327,25 @@ def test_cli_train_restarts_with_spinning_workers_for_several_torch_threads(tmp_
 
 def test_keep_freed_memory_applies_on_glibc_and_follows_its_switch(monkeypatch) -> None:  # type: ignore[no-untyped-def]
     """glibc takes both mallopt settings; a C library without mallopt is reported, not an error;
-    set_process_threads applies the setting only when train.keep_freed_memory asks for it."""
+    set_process_threads applies the setting only when speed.keep_freed_memory asks for it."""
     import ctypes
     import platform
 
-    from uuvrl.learning import trainer
+    from uuvrl.learning import process
     from uuvrl.learning.config import config_from_dict
 
     if platform.system() == "Linux" and platform.libc_ver()[0] == "glibc":
-        assert trainer.keep_freed_memory() is True
+        assert process.keep_freed_memory() is True
 
     def no_libc(*_: object, **__: object) -> None:
         raise OSError("no C library here")
 
     with monkeypatch.context() as m:
         m.setattr(ctypes, "CDLL", no_libc)
-        assert trainer.keep_freed_memory() is False
+        assert process.keep_freed_memory() is False
     calls: list[int] = []
-    monkeypatch.setattr(trainer, "keep_freed_memory", lambda: calls.append(1) or True)
-    trainer.set_process_threads(config_from_dict({"train": {"keep_freed_memory": False}}))
+    monkeypatch.setattr(process, "keep_freed_memory", lambda: calls.append(1) or True)
+    process.set_process_threads(config_from_dict({"speed": {"keep_freed_memory": False}}))
     assert calls == []
-    trainer.set_process_threads(config_from_dict({"train": {"keep_freed_memory": True}}))
+    process.set_process_threads(config_from_dict({"speed": {"keep_freed_memory": True}}))
     assert calls == [1]

@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from uuvrl.learning.config import Config
 
-HELP = "Train IL-TD3 / TD3 / DDPG from a YAML config into a run folder (resumable)."
+HELP = "Train a registered learner (IL-TD3, TD3, DDPG, ...) from a YAML config into a run folder (resumable)."
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -28,6 +28,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, help="run folder (default runs/TASK-ALGO-seedN)")
     parser.add_argument("--resume", action="store_true",
                         help="continue the run in --out from its last checkpoint")
+    parser.add_argument("--learners", action="store_true",
+                        help="list the registered learners (algo.name) and their presets, then exit")
 
 
 def restart_with_spinning_workers(cfg: Config, argv: list[str] | None) -> None:
@@ -37,7 +39,7 @@ def restart_with_spinning_workers(cfg: Config, argv: list[str] | None) -> None:
     and 1.22x faster under ACTIVE (docs/speed.md). Nothing is written before this point; the
     new process has the policy set, so it does not restart again. ``argv`` None (``main``
     called in-process): no restart, the trainer warns instead."""
-    from uuvrl.learning.trainer import wants_spinning_workers
+    from uuvrl.learning.process import wants_spinning_workers
 
     if argv is None or not wants_spinning_workers(cfg):
         return
@@ -54,6 +56,14 @@ def run(args: argparse.Namespace) -> int:
     from uuvrl.learning.config import load_config
     from uuvrl.learning.trainer import Trainer
 
+    if args.learners:
+        from uuvrl.learning import registry
+
+        for name in registry.names():
+            spec = registry.get(name)
+            presets = f" (configs/{', configs/'.join(spec.presets)})" if spec.presets else ""
+            print(f"{name:12s} {spec.summary}{presets}")
+        return 0
     config_path = args.config
     if config_path is None:
         if not (args.resume and args.out):

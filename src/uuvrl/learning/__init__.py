@@ -1,19 +1,37 @@
-"""Learning controllers: networks, replay, BC, TD3 (DDPG = switches off), IL-TD3, training.
+"""Learning controllers: a learner protocol and registry, networks, replay, BC, TD3 (DDPG =
+switches off), IL-TD3, and the one training loop.
 
-Read in this order: :mod:`.networks`, :mod:`.replay`, :mod:`.td3`, :mod:`.bc`, :mod:`.il_td3`,
-then :mod:`.trainer` (the loop behind ``uuvrl train``) with :mod:`.config`, :mod:`.checkpoint`
-and :mod:`.export`. Needs the ``learn`` extra (torch, safetensors, onnx).
+Read in this order: :mod:`.protocol` (what a learner is) and :mod:`.registry` (how
+``algo.name`` finds it), :mod:`.networks`, :mod:`.replay`, :mod:`.td3`, :mod:`.ddpg`, :mod:`.bc`,
+:mod:`.il_td3`, then :mod:`.trainer` (the loop behind ``uuvrl train``) with :mod:`.config`,
+:mod:`.run_folder`, :mod:`.checkpoint` and :mod:`.export`; :mod:`.fast` and :mod:`.seeds` are
+the TD3 family's fast path. Needs the ``learn`` extra (torch, safetensors, onnx); the names
+below are imported on first use, so ``import uuvrl.learning`` (and the torch-free
+:mod:`.config`, :mod:`.registry`, :mod:`.run_folder`) does not load torch.
 """
 
 from __future__ import annotations
 
-from uuvrl.learning.config import AlgoConfig, Config, EnvConfig, TrainConfig, load_config
-from uuvrl.learning.il_td3 import ILTD3, make_agent
-from uuvrl.learning.networks import Actor, Critic, EnsembleCritic
-from uuvrl.learning.replay import Batch, ReplayBuffer
-from uuvrl.learning.td3 import TD3, TD3Agent
+import importlib
+from typing import Any
 
-__all__ = [
-    "ILTD3", "TD3", "Actor", "AlgoConfig", "Batch", "Config", "Critic", "EnsembleCritic",
-    "EnvConfig", "ReplayBuffer", "TD3Agent", "TrainConfig", "load_config", "make_agent",
-]
+_EXPORTS = {
+    "AlgoConfig": "config", "Config": "config", "EnvConfig": "config", "SpeedConfig": "config",
+    "TrainConfig": "config", "load_config": "config",
+    "ILTD3": "il_td3", "make_agent": "il_td3",
+    "Actor": "networks", "Critic": "networks", "EnsembleCritic": "networks",
+    "Batch": "replay", "ReplayBuffer": "replay",
+    "TD3": "td3", "TD3Agent": "td3",
+    "Learner": "protocol", "LearnerLanes": "protocol", "SeedLanes": "protocol",
+    "LearnerSpec": "registry", "register": "registry",
+    "Trainer": "trainer",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'uuvrl.learning' has no attribute {name!r}")
+    return getattr(importlib.import_module(f"uuvrl.learning.{module}"), name)

@@ -75,7 +75,7 @@ class EnvConfig:
 class AlgoConfig:
     """Algorithm hyper-parameters (paper eq. 26 / Table 1 unless a doc line says otherwise)."""
 
-    name: Literal["il-td3", "td3", "ddpg"] = _f("il-td3", "algorithm: il-td3, td3 or ddpg")
+    name: str = _f("il-td3", "learner: a name in uuvrl.learning.registry (il-td3, td3, ddpg, ...)")
     actor_hidden: tuple[int, ...] = _f((300, 200, 100), "actor MLP hidden sizes")
     critic_hidden: tuple[int, ...] = _f((400, 300, 200), "critic MLP hidden sizes")
     gamma: float = _f(0.99, "discount gamma")
@@ -101,6 +101,22 @@ class AlgoConfig:
     bc_iterations: int = _f(10, "BC gradient steps per episode (paper's T = 10)")
     bc_lr: float = _f(1e-3, "BC Adam learning rate lambda")
     bc_l2_coef: float = _f(1e-4, "coefficient c of c*||theta||^2 in eq. 13 (paper literal 0.5)")
+    def __post_init__(self) -> None:
+        from uuvrl.learning import registry  # the learners' own checks (e.g. DDPG's switches)
+
+        registry.get(self.name).validate(self)
+        for key in ("batch_size", "buffer_size", "policy_delay", "updates_per_step", "bc_batch_size"):
+            if getattr(self, key) < 1:
+                raise ValueError(f"algo.{key} must be >= 1, got {getattr(self, key)}")
+        if self.critic_warmup_updates < 0:
+            raise ValueError(f"algo.critic_warmup_updates must be >= 0, got {self.critic_warmup_updates}")
+
+
+@dataclass(frozen=True)
+class SpeedConfig:
+    """How fast the TD3 family trains on this machine: switches that change no result beyond
+    float rounding (docs/speed.md). Each default is the setting measured faster here."""
+
     fused_adam: bool = _f(True, "use torch's fused Adam kernel (3x faster on CPU)")
     fast_update: bool = _f(
         True, "TD3 update with hand-written backward and in-place Adam (same maths; docs/speed.md)"
@@ -124,25 +140,11 @@ class AlgoConfig:
     matmul_dtype: Literal["float32", "bfloat16", "auto"] = _f(
         "auto", "fast update's hidden products: auto = bf16 where the CPU has AMX/AVX512-BF16"
     )
-
-    def __post_init__(self) -> None:
-        if self.name == "ddpg":
-            on = [k for k, v in (("twin_critics", self.twin_critics),
-                                 ("target_smoothing", self.target_smoothing)) if v]
-            if self.policy_delay != 1:
-                on.append("policy_delay")
-            if on:
-                raise ValueError(
-                    f"algo.name=ddpg is TD3 with twin_critics=false, target_smoothing=false, "
-                    f"policy_delay=1; got {', '.join(f'algo.{k}={getattr(self, k)}' for k in on)}"
-                )
-        for key in ("batch_size", "buffer_size", "policy_delay", "updates_per_step", "bc_batch_size"):
-            if getattr(self, key) < 1:
-                raise ValueError(f"algo.{key} must be >= 1, got {getattr(self, key)}")
-        if self.critic_warmup_updates < 0:
-            raise ValueError(f"algo.critic_warmup_updates must be >= 0, got {self.critic_warmup_updates}")
-        if self.m_min > self.buffer_size:
-            raise ValueError(f"algo.m_min ({self.m_min}) must be <= algo.buffer_size ({self.buffer_size})")
+    flush_denormal: bool = _f(True, "flush float32 denormals to zero (torch.set_flush_denormal)")
+    keep_freed_memory: bool = _f(
+        True, "glibc malloc keeps freed memory in the process (mmap threshold 32 MiB, no trim): "
+        "no page faults for each update's fresh buffers; process-wide (docs/speed.md)"
+    )
 
 
 @dataclass(frozen=True)
@@ -156,11 +158,6 @@ class TrainConfig:
     torch_threads: int = _f(1, "torch.set_num_threads for this process")
     sim_threads: int = _f(
         1, "numba.set_num_threads for the simulator (idle OpenMP workers spin and slow torch)"
-    )
-    flush_denormal: bool = _f(True, "flush float32 denormals to zero (torch.set_flush_denormal)")
-    keep_freed_memory: bool = _f(
-        True, "glibc malloc keeps freed memory in the process (mmap threshold 32 MiB, no trim): "
-        "no page faults for each update's fresh buffers; process-wide (docs/speed.md)"
     )
     n_seeds: int = _f(
         1, "seeds train.seed.. trained in lockstep as one batch, into RUN_DIR/seed-N (docs/speed.md)"
@@ -183,22 +180,60 @@ class Config:
     env: EnvConfig = field(default_factory=EnvConfig, metadata={"doc": "environment"})
     algo: AlgoConfig = field(default_factory=AlgoConfig, metadata={"doc": "algorithm"})
     train: TrainConfig = field(default_factory=TrainConfig, metadata={"doc": "run"})
+    speed: SpeedConfig = field(default_factory=SpeedConfig, metadata={"doc": "training speed"})
 
     def planned_updates(self) -> int:
-        """TD3 updates of a full-length run (upper bound: episodes of ``max_steps`` steps)."""
+        """TD3 updates of a full-length run (upper bound: episodes of ``max_steps`` steps, the
+        learner's own first steps without updates taken off)."""
+        from uuvrl.learning import registry
+
         a = self.algo
-        start = a.m_min if a.name == "il-td3" else a.warmup_steps
+        start = registry.get(a.name).steps_before_updates(a)
         steps = self.train.episodes * self.env.max_steps
         return max(steps - start, 0) * a.updates_per_step * self.train.n_seeds
 
-    def resolved_algo(self) -> AlgoConfig:
-        """``algo`` with ``compile: null`` decided by :data:`COMPILE_AUTO_UPDATES`."""
-        if self.algo.compile is not None:
-            return self.algo
-        return dataclasses.replace(self.algo, compile=self.planned_updates() >= COMPILE_AUTO_UPDATES)
+    def resolved_speed(self) -> SpeedConfig:
+        """``speed`` with ``compile: null`` decided by :data:`COMPILE_AUTO_UPDATES`."""
+        if self.speed.compile is not None:
+            return self.speed
+        return dataclasses.replace(self.speed, compile=self.planned_updates() >= COMPILE_AUTO_UPDATES)
 
 
-SECTIONS: dict[str, type] = {"env": EnvConfig, "algo": AlgoConfig, "train": TrainConfig}
+def algo_and_speed(**values: Any) -> tuple[AlgoConfig, SpeedConfig]:
+    """An :class:`AlgoConfig` and a :class:`SpeedConfig` from keyword values of either (for
+    building a learner in code: ``TD3(obs, act, *algo_and_speed(batch_size=50, compile=False))``
+    needs the order ``cfg, seed, speed``, so pass them by name)."""
+    speed_keys = {f.name for f in dataclasses.fields(SpeedConfig)}
+    algo = AlgoConfig(**{k: v for k, v in values.items() if k not in speed_keys})
+    return algo, SpeedConfig(**{k: v for k, v in values.items() if k in speed_keys})
+
+
+SECTIONS: dict[str, type] = {"env": EnvConfig, "algo": AlgoConfig, "train": TrainConfig,
+                             "speed": SpeedConfig}
+LEGACY_KEYS: dict[str, str] = {
+    **{f"algo.{k}": f"speed.{k}" for k in ("fused_adam", "fast_update", "compile",
+                                           "compile_cpp_wrapper", "compile_whole_update",
+                                           "act_in_update", "matmul_dtype")},
+    "train.flush_denormal": "speed.flush_denormal",
+    "train.keep_freed_memory": "speed.keep_freed_memory",
+}
+"""Keys that moved to the ``speed`` section: run folders and checkpoints written with the old
+layout read back into the new one."""
+
+
+def migrate_legacy_keys(data: dict[str, Any]) -> dict[str, Any]:
+    """A copy of a nested config mapping with the keys of :data:`LEGACY_KEYS` moved to their
+    new place (a key given in both places keeps the new one)."""
+    out = {k: dict(v) if isinstance(v, dict) else v for k, v in data.items()}
+    for old, new in LEGACY_KEYS.items():
+        sec, key = old.split(".")
+        if isinstance(out.get(sec), dict) and key in out[sec]:
+            value = out[sec].pop(key)
+            nsec, nkey = new.split(".")
+            target = out.setdefault(nsec, {})
+            if isinstance(target, dict):
+                target.setdefault(nkey, value)
+    return out
 
 
 # ---- validation ---------------------------------------------------------------------------
@@ -280,6 +315,7 @@ def config_from_dict(data: dict[str, Any] | None) -> Config:
     data = data or {}
     if not isinstance(data, dict):
         raise ValueError(f"a config must be a mapping of sections {list(SECTIONS)}, got {data!r}")
+    data = migrate_legacy_keys(data)
     sections = {}
     for name, values in data.items():
         if name not in SECTIONS:
@@ -326,6 +362,7 @@ def apply_overrides(cfg: Config, overrides: list[str] | tuple[str, ...]) -> Conf
     data = config_to_dict(cfg)
     for text in overrides:
         key, value = parse_override(text)
+        key = LEGACY_KEYS.get(key, key)
         section, _, name = key.partition(".")
         if section not in SECTIONS:
             raise ValueError(

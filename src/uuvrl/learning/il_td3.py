@@ -21,8 +21,9 @@ from __future__ import annotations
 
 import torch
 
+from uuvrl.learning import registry
 from uuvrl.learning.bc import BehaviourCloning
-from uuvrl.learning.config import AlgoConfig
+from uuvrl.learning.config import AlgoConfig, Config, SpeedConfig
 from uuvrl.learning.networks import Actor
 from uuvrl.learning.replay import ReplayBuffer
 from uuvrl.learning.td3 import TD3, TD3Agent
@@ -43,11 +44,12 @@ class ILTD3:
 
     PHASES = ("imitation", "rl")
 
-    def __init__(self, obs_dim: int, act_dim: int, cfg: AlgoConfig, seed: int = 0) -> None:
+    def __init__(self, obs_dim: int, act_dim: int, cfg: AlgoConfig, seed: int = 0,
+                 speed: SpeedConfig | None = None) -> None:
         self.cfg = cfg
-        self.td3 = TD3(obs_dim, act_dim, cfg, seed)
+        self.td3 = TD3(obs_dim, act_dim, cfg, seed, speed)
         self.bc = BehaviourCloning(
-            self.td3.actor, cfg.bc_lr, cfg.bc_l2_coef, cfg.bc_batch_size, cfg.fused_adam
+            self.td3.actor, cfg.bc_lr, cfg.bc_l2_coef, cfg.bc_batch_size, self.td3.speed.fused_adam
         )
         self.phase = "imitation"
         self.switched = False
@@ -110,9 +112,35 @@ class ILTD3:
         self.switched = bool(c["switched"])
 
 
-def make_agent(obs_dim: int, act_dim: int, cfg: AlgoConfig, seed: int = 0) -> ILTD3 | TD3Agent:
-    """The agent for ``cfg.name``: IL-TD3, or TD3/DDPG (the switches live in ``cfg``)."""
+def make_agent(obs_dim: int, act_dim: int, cfg: AlgoConfig, seed: int = 0,
+               speed: SpeedConfig | None = None) -> ILTD3 | TD3Agent:
+    """The TD3-family agent for ``cfg.name``: IL-TD3, or TD3/DDPG (the switches live in ``cfg``)."""
     if cfg.name == "il-td3":
-        return ILTD3(obs_dim, act_dim, cfg, seed)
-    return TD3Agent(obs_dim, act_dim, cfg, seed)
+        return ILTD3(obs_dim, act_dim, cfg, seed, speed)
+    return TD3Agent(obs_dim, act_dim, cfg, seed, speed)
+
+
+def make_il_td3(obs_dim: int, act_dim: int, cfg: Config, seed: int) -> ILTD3:
+    """The registry's factory of IL-TD3."""
+    return ILTD3(obs_dim, act_dim, cfg.algo, seed, cfg.resolved_speed())
+
+
+def check_buffer(algo: AlgoConfig) -> None:
+    """The imitation phase must fit in the buffer (it lasts until the buffer holds ``m_min``)."""
+    if algo.m_min > algo.buffer_size:
+        raise ValueError(f"algo.m_min ({algo.m_min}) must be <= algo.buffer_size ({algo.buffer_size})")
+
+
+def imitation_steps(algo: AlgoConfig) -> int:
+    """Env steps of the imitation phase (the PID fills the buffer to ``m_min``)."""
+    return algo.m_min
+
+
+IL_TD3_SPEC = registry.register(registry.LearnerSpec(
+    name="il-td3", label="IL-TD3", make=make_il_td3,
+    summary="the paper's Algorithm 1: behaviour cloning of the PID expert, then TD3",
+    expert_phases=frozenset({"imitation"}), validate=check_buffer,
+    steps_before_updates=imitation_steps, cost_rank=0,
+    presets=("paper/task1-il-td3.yaml", "paper/task2-il-td3.yaml"),
+))
 

@@ -5,7 +5,7 @@ seed pays the full cost of small matrix products; stacked on a leading axis, S s
 run as one batched product per layer (``fast.td3_steps`` with ``S`` groups), and the Python and
 dispatch overhead of an update is paid once for all of them.
 
-- :class:`SeedBatchAgent` builds S agents exactly as separate runs would (``make_agent`` with
+- :class:`SeedBatchAgent` builds S agents exactly as separate runs would (a ``TD3`` with
   each seed, so the same initial weights and random streams), then stacks their networks:
   actor layers ``(S, in, out)``, critics ``(S * n_critics, in, out)`` seed-major, one Adam state
   per stacked tensor, one replay buffer per seed whose storage is a slice of one
@@ -14,36 +14,33 @@ dispatch overhead of an update is paid once for all of them.
 - Lockstep: every tick, each seed takes one env step and the batch takes ``updates_per_step``
   updates, so every buffer holds the same number of transitions and every seed is in the same
   phase. The phase is therefore decided per step from the buffer size (Algorithm 1's own
-  check) instead of per episode as in :class:`uuvrl.learning.trainer.Trainer`; the two differ
+  check) instead of per episode as separate learners do; the two differ
   only for an episode that straddles ``m_min`` / ``warmup_steps`` (never with the paper's
-  600-step episodes unless one ends early). BC runs at the end of a seed's episode while the
-  run is still in the imitation phase, on that seed's slice only.
+  600-step episodes unless one ends early). BC runs at the end of each seed's episode that
+  began in the imitation phase, on that seed's slice only.
 - A seed that reaches ``train.episodes`` keeps its actor as it was then (a snapshot) while the
   others finish; the batch keeps stepping it, which changes nothing that is written.
 
-:class:`SeedBatchTrainer` writes one run folder per seed (``RUN_DIR/seed-N``) with the usual
-``config.yaml`` (that seed, ``n_seeds`` 1), ``progress.csv``, ``actor.safetensors``,
-``actor.onnx`` and ``policy.json``. Checkpoints and resume are single-seed only.
+It is the TD3 family's :class:`~uuvrl.learning.protocol.SeedLanes` (registered for
+``td3``, ``ddpg`` and ``il-td3`` with ``speed.fast_update`` on): the one training loop
+(:mod:`uuvrl.learning.trainer`) drives it like any learner's lanes. Checkpoints and resume are
+single-seed only.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import time
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
 
-from uuvrl.controllers.base import batch_info
-from uuvrl.learning import fast
-from uuvrl.learning.config import AlgoConfig, Config, dump_config
-from uuvrl.learning.il_td3 import make_agent
+from uuvrl.learning import fast, registry
+from uuvrl.learning.config import AlgoConfig, Config, SpeedConfig
+from uuvrl.learning.il_td3 import warmup_rounds
 from uuvrl.learning.networks import Actor
 from uuvrl.learning.replay import ReplayBuffer
-from uuvrl.learning.td3 import fast_settings
+from uuvrl.learning.td3 import TD3, fast_settings
 
 
 def _zeros_like(ts: Sequence[torch.Tensor]) -> list[torch.Tensor]:
@@ -53,14 +50,18 @@ def _zeros_like(ts: Sequence[torch.Tensor]) -> list[torch.Tensor]:
 class SeedBatchAgent:
     """S learners of one config, stacked (see the module docstring)."""
 
+    lockstep = True
+
     def __init__(self, obs_dim: int, act_dim: int, cfg: AlgoConfig, seeds: Sequence[int],
-                 replay_seeds: Sequence[int] | None = None) -> None:
+                 replay_seeds: Sequence[int] | None = None, speed: SpeedConfig | None = None) -> None:
         self.cfg = cfg
+        self.speed = speed if speed is not None else SpeedConfig()
         self.seeds = [int(s) for s in seeds]
         self.n_seeds = len(self.seeds)
         self.obs_dim, self.act_dim = int(obs_dim), int(act_dim)
-        members = [make_agent(obs_dim, act_dim, cfg, s) for s in self.seeds]
-        td3s = [m.td3 for m in members]
+        self.imitation = "imitation" in registry.get(cfg.name).expert_phases
+        """IL-TD3: an imitation phase (BC) before the buffer holds ``m_min``; else a warm-up."""
+        td3s = [TD3(obs_dim, act_dim, cfg, s, self.speed) for s in self.seeds]
         self.n_critics = td3s[0].qf.n_critics
         self.generators = [t.generator for t in td3s]
         """Each seed's exploration / smoothing noise stream (as in its own run)."""
@@ -86,13 +87,15 @@ class SeedBatchAgent:
             for name, t in zip(ReplayBuffer.FIELDS, self.storage):
                 setattr(rb, name, t[s])  # the buffer writes into the shared storage
             self.replays.append(rb)
-        self.lowp = fast.resolve_matmul_dtype(cfg.matmul_dtype)
+        self.lowp = fast.resolve_matmul_dtype(self.speed.matmul_dtype)
         self.n_critic_updates = 0
         self.switched = False
         self._stats = torch.zeros(3, self.n_seeds)
         self._n_stats = np.zeros((2, self.n_seeds), dtype=np.int64)
         self._bc_loss = torch.zeros(self.n_seeds)
         self._n_bc = np.zeros(self.n_seeds, dtype=np.int64)
+        self._episode_phase = [""] * self.n_seeds
+        self._step_phase = ""
 
     # ---- stacking ----------------------------------------------------------------------------
     @staticmethod
@@ -131,12 +134,12 @@ class SeedBatchAgent:
     def phase(self) -> str:
         """The phase of every seed now (lockstep: same buffer sizes)."""
         n = len(self.replays[0])
-        if self.cfg.name == "il-td3":
+        if self.imitation:
             return "imitation" if n < self.cfg.m_min else "rl"
         return "warmup" if n < self.cfg.warmup_steps else "rl"
 
     @torch.no_grad()
-    def act(self, obs: torch.Tensor, phase: str) -> torch.Tensor:
+    def act_all(self, obs: torch.Tensor, phase: str) -> torch.Tensor:
         """Behaviour actions (S, act_dim) for obs (S, obs_dim) in ``phase`` (not imitation)."""
         if phase == "warmup":
             return torch.stack([torch.rand((1, self.act_dim), generator=g)[0] * 2.0 - 1.0
@@ -153,8 +156,6 @@ class SeedBatchAgent:
     def switch_to_rl(self) -> None:
         """IL-TD3's phase switch for every seed: target actor := pre-trained actor, then the
         critic warm-up of :meth:`uuvrl.learning.il_td3.ILTD3.switch_to_rl`."""
-        from uuvrl.learning.il_td3 import warmup_rounds
-
         for t, o in zip(self.actor_target, self.actor):
             t.copy_(o)
         self.switched = True
@@ -167,7 +168,7 @@ class SeedBatchAgent:
         """``n_updates`` TD3 updates of every seed in one batched call (``critic_only``: as in
         :meth:`uuvrl.learning.td3.TD3.train`)."""
         cfg = self.cfg
-        if cfg.name == "il-td3" and not self.switched:
+        if self.imitation and not self.switched:
             self.switch_to_rl()
         idx = torch.stack([torch.stack([rb.sample_indices(cfg.batch_size) for rb in self.replays])
                            for _ in range(n_updates)]) if not cfg.target_smoothing else None
@@ -186,7 +187,7 @@ class SeedBatchAgent:
         assert idx is not None
         pattern = tuple(not critic_only and (self.n_critic_updates + i + 1) % cfg.policy_delay == 0
                         for i in range(n_updates))
-        settings = fast_settings(cfg, pattern, self.n_seeds, False, self.n_critics, self.lowp)
+        settings = fast_settings(cfg, self.speed, pattern, self.n_seeds, False, self.n_critics, self.lowp)
         # row of (seed s, index i) in the flattened buffers: s * capacity + i
         rows = list((idx + self._row_offsets).flatten(1))
         q_sum, a_sum, _ = fast.td3_steps(
@@ -207,7 +208,7 @@ class SeedBatchAgent:
             i = rb.sample_indices(cfg.bc_batch_size)
             reg = fast.bc_step(params, self.bc_adam[s], rb.obs[i][None], rb.actions[i][None],
                                actor_linear=False, l2_coef=cfg.bc_l2_coef, lr=cfg.bc_lr,
-                               fused_adam=cfg.fused_adam)
+                               fused_adam=self.speed.fused_adam)
             self._bc_loss[s] += reg[0]
             self._n_bc[s] += 1
 
@@ -229,104 +230,51 @@ class SeedBatchAgent:
         return out
 
 
-class SeedBatchTrainer:
-    """``cfg`` for seeds ``train.seed .. train.seed + n_seeds - 1`` in lockstep, into
-    ``run_dir/seed-N`` folders (see the module docstring)."""
+    # ---- the training loop's SeedLanes --------------------------------------------------------
+    def replay(self, s: int) -> ReplayBuffer:
+        return self.replays[s]
 
-    def __init__(self, cfg: Config, run_dir: str | Path, n_seeds: int) -> None:
-        from uuvrl.learning.trainer import make_env, make_expert
+    def begin_episode(self, s: int) -> str:
+        """The phase of seed ``s``'s new episode (the batch's phase now)."""
+        self._episode_phase[s] = self.phase()
+        return self._episode_phase[s]
 
-        self.cfg = cfg
-        self.run_dir = Path(run_dir)
-        self.seeds = [cfg.train.seed + k for k in range(n_seeds)]
-        self.dirs = [self.run_dir / f"seed-{s}" for s in self.seeds]
-        for d in self.dirs:
-            if (d / "progress.csv").exists():
-                raise ValueError(f"run folder {d} already holds a run; choose another --out")
-        self.envs = [make_env(cfg) for _ in self.seeds]
-        env = self.envs[0]
-        self.obs_dim = int(np.prod(env.observation_space.shape or (1,)))
-        self.act_dim = int(np.prod(env.action_space.shape or (1,)))
-        self.agent = SeedBatchAgent(self.obs_dim, self.act_dim, cfg.resolved_algo(), self.seeds)
-        self.experts = ([make_expert(e, cfg.train.expert) for e in self.envs]
-                        if cfg.algo.name == "il-td3" else None)
+    def acting_phases(self) -> list[str]:
+        """Every seed acts in the batch's phase of this step (see the module docstring)."""
+        self._step_phase = self.phase()
+        return [self._step_phase] * self.n_seeds
 
-    def run(self) -> list[list[Any]]:
-        """Train every seed to ``train.episodes``; returns each seed's episode records."""
-        from uuvrl.learning.trainer import (
-            EpisodeRecord,
-            append_csv,
-            episode_seed,
-            export_run,
-            start_csv,
-        )
+    def act(self, obs: torch.Tensor, lanes: Sequence[int]) -> torch.Tensor:
+        """Behaviour actions of every seed (lockstep: ``lanes`` is all of them)."""
+        if list(lanes) != list(range(self.n_seeds)):
+            raise ValueError(f"a seed batch acts for all {self.n_seeds} seeds at once, "
+                             f"got lanes {list(lanes)}")
+        return self.act_all(obs, self._step_phase)
 
-        cfg, agent = self.cfg, self.agent
-        n = len(self.seeds)
-        for s, d in enumerate(self.dirs):
-            d.mkdir(parents=True, exist_ok=True)
-            dump_config(dataclasses.replace(
-                cfg, train=dataclasses.replace(cfg.train, seed=self.seeds[s], n_seeds=1)), d / "config.yaml")
-            start_csv(d / "progress.csv")
-        episode = [0] * n
-        env_steps = [0] * n
-        ret = [0.0] * n
-        steps = [0] * n
-        phases = [""] * n
-        infos: list[Any] = [None] * n
-        obs = np.zeros((n, self.obs_dim), np.float32)
-        records: list[list[Any]] = [[] for _ in range(n)]
-        finals: list[Actor | None] = [None] * n
-        t0 = time.perf_counter()
+    def learn_step(self, lanes: Sequence[int], next_obs: Sequence[torch.Tensor | None]) -> None:
+        """``updates_per_step`` updates of every seed in the RL phase."""
+        if self._step_phase == "rl":
+            self.train(self.cfg.updates_per_step)
 
-        def start(s: int) -> None:
-            o, info = self.envs[s].reset(seed=episode_seed(self.seeds[s], episode[s]))
-            obs[s], infos[s] = o, info
-            phases[s] = agent.phase()
-            if self.experts is not None:
-                self.experts[s].reset(1)
+    def end_episode(self, s: int) -> dict[str, float]:
+        """BC for seed ``s`` after an episode that began in the imitation phase (as a single
+        IL-TD3 run does, the last one before the switch included), then its statistics."""
+        if self._episode_phase[s] == "imitation":
+            self.bc(s)
+        return self.pop_stats(s)
 
-        for s in range(n):
-            start(s)
-        while any(f is None for f in finals):
-            phase = agent.phase()
-            if phase == "imitation":
-                assert self.experts is not None
-                actions = np.stack([self.experts[s].act(obs[s][None], batch_info(infos[s]))[0]
-                                    for s in range(n)]).astype(np.float32)
-            else:
-                actions = agent.act(torch.from_numpy(obs), phase).numpy()
-            ended = []
-            for s in range(n):
-                nxt, r, term, trunc, info = self.envs[s].step(actions[s])
-                agent.replays[s].add(obs[s], actions[s], float(r), nxt, bool(term))
-                ret[s] += float(r)
-                steps[s] += 1
-                obs[s], infos[s] = nxt, info
-                if term or trunc:
-                    ended.append(s)
-            if phase == "rl":
-                agent.train(cfg.algo.updates_per_step)
-            for s in ended:
-                if phases[s] == "imitation" and agent.phase() == "imitation":
-                    agent.bc(s)
-                stats = agent.pop_stats(s)
-                episode[s] += 1
-                env_steps[s] += steps[s]
-                if finals[s] is None:
-                    rec = EpisodeRecord(episode[s], env_steps[s], phases[s], ret[s] / steps[s], ret[s],
-                                        stats["bc_loss"], stats["critic_loss"], stats["actor_loss"],
-                                        stats["mean_q"], time.perf_counter() - t0)
-                    records[s].append(rec)
-                    append_csv(self.dirs[s] / "progress.csv", rec)
-                    if episode[s] == cfg.train.episodes:
-                        finals[s] = agent.actor_module(s)
-                ret[s], steps[s] = 0.0, 0
-                start(s)
-        for s in range(n):
-            actor = finals[s]
-            assert actor is not None
-            export_run(actor, self.envs[s], dataclasses.replace(
-                cfg, train=dataclasses.replace(cfg.train, seed=self.seeds[s], n_seeds=1)),
-                self.dirs[s], episodes=cfg.train.episodes, env_steps=records[s][-1].env_steps)
-        return records
+    def actor_of(self, s: int) -> Actor:
+        return self.actor_module(s)
+
+
+def make_seed_batch(obs_dim: int, act_dim: int, cfg: Config, seeds: Sequence[int]) -> Any:
+    """The stacked batch for the TD3 family on the fast path (None otherwise: the loop then
+    trains separate learners)."""
+    speed = cfg.resolved_speed()
+    if not speed.fast_update:
+        return None
+    return SeedBatchAgent(obs_dim, act_dim, cfg.algo, seeds, speed=speed)
+
+
+for _name in ("td3", "ddpg", "il-td3"):
+    registry.register_seed_batch(_name, make_seed_batch)

@@ -25,8 +25,8 @@ from typing import Any
 import torch
 import torch.nn.functional as F
 
-from uuvrl.learning import fast
-from uuvrl.learning.config import AlgoConfig
+from uuvrl.learning import fast, registry
+from uuvrl.learning.config import AlgoConfig, Config, SpeedConfig
 from uuvrl.learning.networks import Actor, EnsembleCritic
 from uuvrl.learning.replay import Batch, ReplayBuffer
 
@@ -53,25 +53,28 @@ def make_adam(params: list[torch.nn.Parameter], lr: float, fused: bool) -> torch
     return torch.optim.Adam(params, lr=lr)
 
 
-def fast_settings(cfg: AlgoConfig, pattern: tuple[bool, ...], n_seeds: int, actor_linear: bool,
-                  n_critics: int, lowp: bool) -> dict[str, Any]:
-    """Keyword arguments of :func:`uuvrl.learning.fast.td3_steps` from ``algo`` (one seed's
-    :class:`TD3` and ``seeds.SeedBatchAgent`` alike)."""
+def fast_settings(cfg: AlgoConfig, speed: SpeedConfig, pattern: tuple[bool, ...], n_seeds: int,
+                  actor_linear: bool, n_critics: int, lowp: bool) -> dict[str, Any]:
+    """Keyword arguments of :func:`uuvrl.learning.fast.td3_steps` from ``algo`` and ``speed``
+    (one seed's :class:`TD3` and ``seeds.SeedBatchAgent`` alike)."""
     return dict(
         pattern=pattern, n_seeds=n_seeds, actor_linear=actor_linear, n_critics=n_critics,
         gamma=cfg.gamma, policy_noise=cfg.policy_noise, noise_clip=cfg.noise_clip, tau=cfg.tau,
-        actor_lr=cfg.actor_lr, critic_lr=cfg.critic_lr, lowp=lowp, fused_adam=cfg.fused_adam,
-        compile_grads=bool(cfg.compile), cpp_wrapper=cfg.compile_cpp_wrapper,
-        whole_graph=bool(cfg.compile if cfg.compile_whole_update is None
-                         else cfg.compile_whole_update),
+        actor_lr=cfg.actor_lr, critic_lr=cfg.critic_lr, lowp=lowp, fused_adam=speed.fused_adam,
+        compile_grads=bool(speed.compile), cpp_wrapper=speed.compile_cpp_wrapper,
+        whole_graph=bool(speed.compile if speed.compile_whole_update is None
+                         else speed.compile_whole_update),
     )
 
 
 class TD3:
-    """Actor, twin critics, their targets and optimisers, and the TD3/DDPG update."""
+    """Actor, twin critics, their targets and optimisers, and the TD3/DDPG update (``speed``:
+    how the update runs, :class:`~uuvrl.learning.config.SpeedConfig`; same results)."""
 
-    def __init__(self, obs_dim: int, act_dim: int, cfg: AlgoConfig, seed: int = 0) -> None:
+    def __init__(self, obs_dim: int, act_dim: int, cfg: AlgoConfig, seed: int = 0,
+                 speed: SpeedConfig | None = None) -> None:
         self.cfg = cfg
+        self.speed = speed if speed is not None else SpeedConfig()
         self.obs_dim = int(obs_dim)
         self.act_dim = int(act_dim)
         torch.manual_seed(seed)  # network initialisation
@@ -79,15 +82,15 @@ class TD3:
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.qf = EnsembleCritic(obs_dim, act_dim, cfg.critic_hidden, 2 if cfg.twin_critics else 1)
         self.qf_target = copy.deepcopy(self.qf).requires_grad_(False)
-        self.actor_optimizer = make_adam(list(self.actor.parameters()), cfg.actor_lr, cfg.fused_adam)
-        self.qf_optimizer = make_adam(list(self.qf.parameters()), cfg.critic_lr, cfg.fused_adam)
+        self.actor_optimizer = make_adam(list(self.actor.parameters()), cfg.actor_lr, self.speed.fused_adam)
+        self.qf_optimizer = make_adam(list(self.qf.parameters()), cfg.critic_lr, self.speed.fused_adam)
         self.generator = torch.Generator().manual_seed(int(seed) + 1)
         """Exploration and target-smoothing noise stream."""
         self.n_critic_updates = 0
         self.n_actor_updates = 0
         self._actor_params = list(self.actor.parameters())
-        self.lowp = fast.resolve_matmul_dtype(cfg.matmul_dtype)
-        """Whether the fast update runs hidden products in bf16 (``algo.matmul_dtype``)."""
+        self.lowp = fast.resolve_matmul_dtype(self.speed.matmul_dtype)
+        """Whether the fast update runs hidden products in bf16 (``speed.matmul_dtype``)."""
         self._prepared: tuple[torch.Tensor, torch.Tensor] | None = None
         """(obs, the actor's actions for it) computed by the last update's graph, for :meth:`act`."""
         self._reset_stats()
@@ -170,14 +173,14 @@ class TD3:
     def train(self, replay: ReplayBuffer, n_updates: int, critic_only: bool = False,
               next_obs: torch.Tensor | None = None) -> None:
         """``n_updates`` critic updates on fresh mini-batches of ``batch_size`` (the fast path
-        when ``algo.fast_update``, else :meth:`update` each time; same draws, same maths).
+        when ``speed.fast_update``, else :meth:`update` each time; same draws, same maths).
         ``critic_only``: no actor or soft target updates, and the updates do not count towards
         the policy delay (IL-TD3's critic warm-up). ``next_obs`` (N, obs_dim): the observation
-        the agent acts on next; the one-graph fast path (``algo.compile_whole_update``) then
+        the agent acts on next; the one-graph fast path (``speed.compile_whole_update``) then
         computes the updated actor's actions for it inside its graph, and :meth:`act` on that
-        same tensor uses them (``algo.act_in_update``)."""
+        same tensor uses them (``speed.act_in_update``)."""
         self._prepared = None
-        if self.cfg.fast_update:
+        if self.speed.fast_update:
             self.train_fast(replay, n_updates, critic_only, next_obs)
             return
         for _ in range(n_updates):
@@ -209,7 +212,7 @@ class TD3:
                    next_obs: torch.Tensor | None = None) -> None:
         """``n_updates`` updates through :func:`uuvrl.learning.fast.td3_steps`: the same index
         and noise draws as :meth:`update` (in the same order), then one call that gathers the
-        batches and runs every update (compiled when ``algo.compile``)."""
+        batches and runs every update (compiled when ``speed.compile``)."""
         cfg = self.cfg
         idx, noise = [], []
         for _ in range(n_updates):
@@ -219,10 +222,10 @@ class TD3:
         pattern = tuple(not critic_only and (self.n_critic_updates + i + 1) % cfg.policy_delay == 0
                         for i in range(n_updates))
         actor, actor_target, qf, qf_target, actor_adam, qf_adam = self._fast_state()
-        settings = fast_settings(cfg, pattern, 1, True, self.qf.n_critics, self.lowp)
+        settings = fast_settings(cfg, self.speed, pattern, 1, True, self.qf.n_critics, self.lowp)
         # one seed: the buffers (capacity, ...) are already the flattened layout, rows = indices
         buffers = (replay.obs, replay.actions, replay.rewards, replay.next_obs, replay.terminated)
-        in_graph = cfg.act_in_update and settings["whole_graph"]
+        in_graph = self.speed.act_in_update and settings["whole_graph"]
         act_obs = next_obs[None] if next_obs is not None and in_graph else None
         q_sum, a_sum, acts = fast.td3_steps(
             actor, actor_target, qf, qf_target, actor_adam, qf_adam, buffers, idx, noise or None,
@@ -287,9 +290,10 @@ class TD3Agent:
 
     PHASES = ("warmup", "rl")
 
-    def __init__(self, obs_dim: int, act_dim: int, cfg: AlgoConfig, seed: int = 0) -> None:
+    def __init__(self, obs_dim: int, act_dim: int, cfg: AlgoConfig, seed: int = 0,
+                 speed: SpeedConfig | None = None) -> None:
         self.cfg = cfg
-        self.td3 = TD3(obs_dim, act_dim, cfg, seed)
+        self.td3 = TD3(obs_dim, act_dim, cfg, seed, speed)
         self.phase = "warmup"
 
     @property
@@ -332,3 +336,21 @@ class TD3Agent:
     def load_counters(self, c: dict) -> None:  # type: ignore[type-arg]
         self.td3.load_counters(c)
         self.phase = str(c["phase"])
+
+
+def make_td3_agent(obs_dim: int, act_dim: int, cfg: Config, seed: int) -> TD3Agent:
+    """The registry's factory of TD3 and DDPG (``algo`` holds the switches between them)."""
+    return TD3Agent(obs_dim, act_dim, cfg.algo, seed, cfg.resolved_speed())
+
+
+def warmup_steps(algo: AlgoConfig) -> int:
+    """Env steps of uniform-random actions before the first update."""
+    return algo.warmup_steps
+
+
+TD3_SPEC = registry.register(registry.LearnerSpec(
+    name="td3", label="TD3", make=make_td3_agent,
+    summary="TD3 (Fujimoto et al. 2018): twin critics, target smoothing, delayed actor updates",
+    steps_before_updates=warmup_steps, cost_rank=2,
+    presets=("paper/task1-td3.yaml", "paper/task2-td3.yaml"),
+))

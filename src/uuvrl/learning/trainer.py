@@ -1,84 +1,71 @@
-"""The training loop behind ``uuvrl train``: env + expert + agent -> a run folder.
+"""The training loop behind ``uuvrl train``: envs + expert + learner -> run folders.
 
-A run folder holds
+One loop for one seed and for several: ``train.n_seeds`` seeds (``train.seed``,
+``train.seed + 1``, ...) are lanes stepped together, each with its own env, expert and replay
+buffer, its run folder (:mod:`uuvrl.learning.run_folder`) and its episodes. The learner comes
+from the registry by ``algo.name`` (:mod:`uuvrl.learning.registry`): several seeds run as
+:class:`~uuvrl.learning.protocol.LearnerLanes` of separate learners, or as the learner family's
+stacked seed batch where it registers one (the TD3 family's fast path, :mod:`.seeds`).
 
-- ``config.yaml``: the exact resolved config;
-- ``progress.csv``: one row per episode (:data:`CSV_COLUMNS`), and TensorBoard events in ``tb/``;
-- ``checkpoint.safetensors``: the latest checkpoint (:mod:`uuvrl.learning.checkpoint`), every
-  ``train.checkpoint_every`` episodes and at the end;
-- at the end: ``actor.safetensors``, ``actor.onnx`` (thrust in N) and ``policy.json``
-  (:mod:`uuvrl.learning.export`).
+Per env step: each lane's phase (:meth:`SeedLanes.acting_phases`), the expert's action in an
+expert phase and the learner's otherwise, the env steps, the transition goes to the lane's
+replay buffer, then the learner's ``learn_step``. When a lane's episode ends its statistics
+become a row of its ``progress.csv``; the next episode begins at the next step.
 
-Determinism: every episode's env reset is seeded from (``train.seed``, episode index), and
-every other random stream is seeded from ``train.seed`` and checkpointed, so an interrupted run
+Determinism: every episode's env reset is seeded from (seed, episode index), and every other
+random stream is seeded from the seed and checkpointed, so an interrupted single-seed run
 resumed from its checkpoint writes the same numbers as a straight run (``tests/test_train.py``).
+Checkpoints and resume are single-seed only.
 """
 
 from __future__ import annotations
 
-import csv
-import ctypes
-import ctypes.util
 import dataclasses
 import math
-import os
 import random
 import time
-import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import gymnasium
-import numba
 import numpy as np
 import torch
 
-import uuvrl  # registers the env ids; its OMP_POLICY_FROM_USER is read below
+import uuvrl  # noqa: F401  (registers the env ids)
 from uuvrl.controllers.base import batch_info
 from uuvrl.controllers.pid import PIDController
 from uuvrl.learning import checkpoint as ckpt
-from uuvrl.learning.config import Config, config_from_dict, config_to_dict, dump_config
-from uuvrl.learning.export import (
-    export_onnx,
-    policy_metadata,
-    save_actor,
-    write_policy_json,
-)
-from uuvrl.learning.il_td3 import ILTD3, make_agent
-from uuvrl.learning.networks import Actor
+from uuvrl.learning import registry
+from uuvrl.learning.config import Config, config_to_dict, dump_config, migrate_legacy_keys
+from uuvrl.learning.export import export_onnx, policy_metadata, save_actor, write_policy_json
+from uuvrl.learning.process import set_process_threads
+from uuvrl.learning.protocol import Learner, LearnerLanes, SeedLanes
 from uuvrl.learning.replay import ReplayBuffer
-from uuvrl.learning.td3 import TD3Agent
-
-CSV_COLUMNS = (
-    "episode", "env_steps", "phase", "mean_step_reward", "episode_return", "bc_loss",
-    "critic_loss", "actor_loss", "mean_q", "wall_s",
+from uuvrl.learning.run_folder import (
+    CHECKPOINT_FILE,
+    CONFIG_FILE,
+    PROGRESS_COLUMNS,
+    PROGRESS_FILE,
+    TENSORBOARD_DIR,
+    ProgressRow,
+    append_progress,
+    read_run_config,
+    seed_dir,
+    start_progress,
+    truncate_progress,
 )
-CHECKPOINT_FILE = "checkpoint.safetensors"
+
+__all__ = ["CHECKPOINT_FILE", "EpisodeEnd", "ProgressRow", "Trainer", "episode_seed", "evaluate_actor",
+           "export_run", "make_env", "make_expert", "make_lanes", "read_run_config"]
+
 RESUMABLE_KEYS = (
     "train.episodes", "train.checkpoint_every", "train.progress_bar", "train.tensorboard",
-    "train.torch_threads", "train.sim_threads", "train.flush_denormal", "algo.fused_adam",
-    "algo.fast_update", "algo.compile", "algo.matmul_dtype", "algo.compile_cpp_wrapper",
-    "algo.compile_whole_update", "algo.act_in_update", "train.keep_freed_memory",
+    "train.torch_threads", "train.sim_threads",
+    *(f"speed.{f.name}" for f in dataclasses.fields(Config().speed)),
 )
 """Config keys a resumed run may change (everything else must match the checkpoint)."""
-
-
-@dataclass(frozen=True)
-class EpisodeRecord:
-    """One row of ``progress.csv``: episode (1-based), env steps so far, phase, rewards, mean
-    losses and Q over the episode's updates (NaN where none), wall time since the run began, s."""
-
-    episode: int
-    env_steps: int
-    phase: str
-    mean_step_reward: float
-    episode_return: float
-    bc_loss: float
-    critic_loss: float
-    actor_loss: float
-    mean_q: float
-    wall_s: float
 
 
 def episode_seed(seed: int, episode: int) -> int:
@@ -98,86 +85,27 @@ def make_expert(env: gymnasium.Env, name: str) -> PIDController:
     return PIDController.for_env(env)
 
 
-def start_csv(path: Path) -> None:
-    """A fresh ``progress.csv`` holding only the header."""
-    with path.open("w", newline="") as fh:
-        csv.writer(fh).writerow(CSV_COLUMNS)
+def make_lanes(obs_dim: int, act_dim: int, cfg: Config, seeds: Sequence[int]) -> SeedLanes:
+    """The learner of ``algo.name`` for ``seeds``: the family's stacked seed batch where it has
+    one (and offers it for this config), else one learner and replay buffer per seed."""
+    stacked = registry.seed_batch(cfg.algo.name) if len(seeds) > 1 else None
+    lanes = stacked(obs_dim, act_dim, cfg, seeds) if stacked is not None else None
+    if lanes is not None:
+        return lanes
+    spec = registry.get(cfg.algo.name)
+    learners = [spec.make(obs_dim, act_dim, cfg, s) for s in seeds]
+    replays = [ReplayBuffer(cfg.algo.buffer_size, obs_dim, act_dim, s + 2) for s in seeds]
+    return LearnerLanes(learners, replays)
 
 
-def append_csv(path: Path, rec: EpisodeRecord) -> None:
-    """Append one episode row (floats by ``repr``, so they read back exactly; NumPy scalars as
-    plain floats, not ``np.float64(...)``)."""
-    row = [repr(float(v)) if isinstance(v, (float, np.floating)) else v for v in dataclasses.astuple(rec)]
-    with path.open("a", newline="") as fh:
-        csv.writer(fh).writerow(row)
-
-
-M_TRIM_THRESHOLD, M_MMAP_THRESHOLD = -1, -3
-"""glibc's ``mallopt`` parameters (``<malloc.h>``)."""
-MMAP_THRESHOLD_MAX = 32 * 2**20
-"""The largest mmap threshold glibc accepts on 64-bit Linux."""
-
-
-def keep_freed_memory() -> bool:
-    """Ask glibc's malloc to keep freed memory in the process: allocations up to 32 MiB come
-    from the heap (not fresh ``mmap``s) and the heap is never trimmed back to the system. Each
-    compiled update allocates its buffers anew; with glibc's defaults many of them arrived as
-    fresh pages, each a page fault on first touch (a paper-preset run spent 14 % of its time in
-    the kernel, docs/speed.md). Process-wide and not undone. Returns whether it applied (False
-    where the C library has no ``mallopt``: macOS, Windows)."""
-    try:
-        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
-        mallopt = libc.mallopt
-    except (OSError, AttributeError):
-        return False
-    mallopt.argtypes, mallopt.restype = [ctypes.c_int, ctypes.c_int], ctypes.c_int
-    return bool(mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD_MAX)) and bool(
-        mallopt(M_TRIM_THRESHOLD, 2**31 - 1))
-
-
-def wants_spinning_workers(cfg: Config) -> bool:
-    """Whether this run should have spinning OpenMP workers but has the sleeping ones that
-    ``import uuvrl`` chose: several torch threads, the serial simulator kernel (no Numba pool
-    to spin beside), and ``OMP_WAIT_POLICY=PASSIVE`` not set by the user. The policy is read
-    once, when torch loads its OpenMP runtime, so only a new process can change it (``uuvrl
-    train`` restarts itself)."""
-    return (cfg.train.torch_threads > 1 and cfg.train.sim_threads == 1
-            and not uuvrl.OMP_POLICY_FROM_USER
-            and os.environ.get("OMP_WAIT_POLICY", "").upper() == "PASSIVE")
-
-
-def set_process_threads(cfg: Config) -> None:
-    """Thread counts, denormal flushing and the allocator setting of this process (``train.*``;
-    see docs/speed.md and :func:`keep_freed_memory`).
-
-    With ``sim_threads`` 1 Numba is left alone: the training env steps one vehicle with the
-    serial kernel, and ``numba.set_num_threads`` would start Numba's OpenMP pool, whose idle
-    workers compete with torch. Otherwise Numba's count is set first: it resets the OpenMP
-    thread count that torch reads (set after it, torch ran on every core)."""
-    if cfg.train.sim_threads != 1:
-        numba.set_num_threads(min(cfg.train.sim_threads, numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
-    torch.set_num_threads(cfg.train.torch_threads)
-    if cfg.train.torch_threads > 1 and os.environ.get("OMP_WAIT_POLICY", "").upper() == "PASSIVE":
-        warnings.warn(
-            f"train.torch_threads={cfg.train.torch_threads} with OMP_WAIT_POLICY=PASSIVE (set by "
-            "`import uuvrl` unless you set it): torch's OpenMP workers sleep between the "
-            "update's small kernels, and two threads ran the update about 3x slower than one "
-            "(docs/speed.md). For a lone run on an idle machine start Python with "
-            "OMP_WAIT_POLICY=ACTIVE; otherwise keep train.torch_threads=1.",
-            RuntimeWarning, stacklevel=2)
-    torch.set_flush_denormal(cfg.train.flush_denormal)
-    if cfg.train.keep_freed_memory:
-        keep_freed_memory()
-
-
-def export_run(actor: Actor, env: gymnasium.Env, cfg: Config, run_dir: Path, episodes: int,
+def export_run(actor: torch.nn.Module, env: gymnasium.Env, cfg: Config, run_dir: Path, episodes: int,
                env_steps: int) -> None:
     """Write actor.safetensors, actor.onnx (thrust in N) and policy.json into ``run_dir``."""
     u: Any = env.unwrapped
     actuated = np.asarray(u.actuated_thrusters)
     thrust_limit_n = np.asarray(u.vehicle.thrust_limit_n, dtype=np.float64)[actuated]
-    save_actor(actor, run_dir / "actor.safetensors")
-    export_onnx(actor, thrust_limit_n, run_dir / "actor.onnx")
+    save_actor(actor, run_dir / "actor.safetensors")  # type: ignore[arg-type]
+    export_onnx(actor, thrust_limit_n, run_dir / "actor.onnx")  # type: ignore[arg-type]
     engine = u.engine
     meta = policy_metadata(
         observation_names=engine.observation_names,
@@ -203,6 +131,43 @@ def _diff_keys(a: dict[str, Any], b: dict[str, Any]) -> list[str]:
     return sorted(out)
 
 
+@dataclass
+class Lane:
+    """One seed's side of the loop: its env, expert, folder and episode in progress."""
+
+    seed: int
+    cfg: Config
+    """The config of this seed's own run (``train.seed`` = seed, ``n_seeds`` 1)."""
+    env: gymnasium.Env
+    expert: PIDController | None
+    run_dir: Path
+    episodes: int = 0
+    """Episodes completed (played on past ``train.episodes`` in a lockstep batch, unrecorded)."""
+    env_steps: int = 0
+    """Env steps of the recorded episodes."""
+    phase: str = ""
+    obs: Any = None
+    obs_t: torch.Tensor | None = None
+    """The observation as the tensor the learner acts on next (None in an expert phase)."""
+    info: Any = None
+    ret: float = 0.0
+    steps: int = 0
+    in_episode: bool = False
+    final_actor: torch.nn.Module | None = None
+    """The actor when the lane recorded its last episode."""
+    writer: Any = None
+
+
+@dataclass(frozen=True)
+class EpisodeEnd:
+    """An episode that ended in :meth:`Trainer.run_episode`."""
+
+    lane: int
+    phase: str
+    episode_return: float
+    steps: int
+
+
 class Trainer:
     """Runs ``cfg`` into ``run_dir`` (see the module docstring)."""
 
@@ -210,55 +175,86 @@ class Trainer:
         self.cfg = cfg
         self.run_dir = Path(run_dir)
         self.resume = resume
+        n = cfg.train.n_seeds
+        if resume and n > 1:
+            raise ValueError("train.n_seeds > 1 runs cannot be resumed; resume one seed's run")
         self.checkpoint_path = self.run_dir / CHECKPOINT_FILE
-        self.csv_path = self.run_dir / "progress.csv"
-        if not resume and (self.checkpoint_path.exists() or self.csv_path.exists()):
-            raise ValueError(
-                f"run folder {self.run_dir} already holds a run; pass --resume to continue it "
-                "or --out to choose another folder"
-            )
+        seeds = [cfg.train.seed + k for k in range(n)]
+        dirs = [self.run_dir] if n == 1 else [seed_dir(self.run_dir, s) for s in seeds]
+        for d in dirs:
+            if not resume and ((d / CHECKPOINT_FILE).exists() or (d / PROGRESS_FILE).exists()):
+                raise ValueError(
+                    f"run folder {d} already holds a run; pass --resume to continue it "
+                    "or --out to choose another folder"
+                )
+        self.spec = registry.get(cfg.algo.name)
         set_process_threads(cfg)
-        self.seed_batch: Any = None
-        """With ``train.n_seeds`` > 1: the :class:`~uuvrl.learning.seeds.SeedBatchTrainer`."""
-        if cfg.train.n_seeds > 1:
-            if resume:
-                raise ValueError("train.n_seeds > 1 runs cannot be resumed; resume one seed's run")
-            from uuvrl.learning.seeds import SeedBatchTrainer
-
-            self.seed_batch = SeedBatchTrainer(cfg, self.run_dir, cfg.train.n_seeds)
-            return
         seed = cfg.train.seed
         random.seed(seed)
         np.random.seed(seed % 2**32)  # noqa: NPY002 (legacy global stream, for third-party code)
         torch.manual_seed(seed)
-        self.env = make_env(cfg)
-        u: Any = self.env.unwrapped
-        self.obs_dim = int(np.prod(self.env.observation_space.shape or (1,)))
-        self.act_dim = int(np.prod(self.env.action_space.shape or (1,)))
-        self.actuated = np.asarray(u.actuated_thrusters)
-        self.thrust_limit_n = np.asarray(u.vehicle.thrust_limit_n, dtype=np.float64)[self.actuated]
-        self.agent: ILTD3 | TD3Agent = make_agent(self.obs_dim, self.act_dim, cfg.resolved_algo(), seed)
-        self.replay = ReplayBuffer(cfg.algo.buffer_size, self.obs_dim, self.act_dim, seed + 2)
-        self.expert = make_expert(self.env, cfg.train.expert) if cfg.algo.name == "il-td3" else None
-        self.episode = 0
-        """Episodes completed."""
-        self.env_steps = 0
+        self.lanes_state: list[Lane] = []
+        for s, d in zip(seeds, dirs):
+            env = make_env(cfg)
+            expert = make_expert(env, cfg.train.expert) if self.spec.expert_phases else None
+            own = cfg if n == 1 else dataclasses.replace(
+                cfg, train=dataclasses.replace(cfg.train, seed=s, n_seeds=1))
+            self.lanes_state.append(Lane(s, own, env, expert, d))
+        env0 = self.lanes_state[0].env
+        self.obs_dim = int(np.prod(env0.observation_space.shape or (1,)))
+        self.act_dim = int(np.prod(env0.action_space.shape or (1,)))
+        self.lanes: SeedLanes = make_lanes(self.obs_dim, self.act_dim, cfg, seeds)
         self.wall_offset_s = 0.0
         """Wall time of the run before this process (resumed runs)."""
+        self._t0 = time.perf_counter()
         if resume:
             self._load_checkpoint()
+
+    # ---- one seed's view (single-seed runs, checkpoints, tests and benchmarks) --------------
+    @property
+    def agent(self) -> Learner:
+        """The learner of a single-seed run."""
+        if not isinstance(self.lanes, LearnerLanes) or self.lanes.n_seeds != 1:
+            raise AttributeError("Trainer.agent is the learner of a single-seed run")
+        return self.lanes.learners[0]
+
+    @property
+    def replay(self) -> ReplayBuffer:
+        return self.lanes.replay(0)
+
+    @property
+    def env(self) -> gymnasium.Env:
+        return self.lanes_state[0].env
+
+    @property
+    def expert(self) -> PIDController | None:
+        return self.lanes_state[0].expert
+
+    @property
+    def episode(self) -> int:
+        """Episodes completed (the first seed's)."""
+        return self.lanes_state[0].episodes
+
+    @episode.setter
+    def episode(self, value: int) -> None:
+        self.lanes_state[0].episodes = value
+
+    @property
+    def env_steps(self) -> int:
+        return self.lanes_state[0].env_steps
 
     # ---- checkpoints -------------------------------------------------------------------
     def _load_checkpoint(self) -> None:
         tensors, meta = ckpt.load(self.checkpoint_path)
-        diff = _diff_keys(meta.get("config", {}), config_to_dict(self.cfg))
+        diff = _diff_keys(migrate_legacy_keys(meta.get("config", {})), config_to_dict(self.cfg))
         if diff:
             raise ckpt.CheckpointError(
                 f"{self.checkpoint_path} was written by a different config: " + "; ".join(diff)
             )
         ckpt.restore(self.agent, self.replay, tensors, meta)
-        self.episode = int(meta["episode"])
-        self.env_steps = int(meta["env_steps"])
+        lane = self.lanes_state[0]
+        lane.episodes = int(meta["episode"])
+        lane.env_steps = int(meta["env_steps"])
         self.wall_offset_s = float(meta["wall_s"])
 
     def save_checkpoint(self, wall_s: float) -> None:
@@ -269,138 +265,171 @@ class Trainer:
         )
         ckpt.save(self.checkpoint_path, tensors, meta)
 
-    # ---- one episode ----------------------------------------------------------------------
-    def run_episode(self) -> tuple[str, float, int]:
-        """Play and learn one episode; returns (phase, return, steps)."""
-        agent, replay, env = self.agent, self.replay, self.env
-        phase = agent.begin_episode(replay)
-        obs, info = env.reset(seed=episode_seed(self.cfg.train.seed, self.episode))
-        use_expert = phase == "imitation"
-        if use_expert:
-            assert self.expert is not None
-            self.expert.reset(1)
-        ret = 0.0
-        steps = 0
-        # the tensor the agent acts on; handed to the update before (its graph may compute the
-        # action). The expert phase acts on numpy and has no update: no tensor there.
-        obs_t = None if use_expert else torch.from_numpy(np.asarray(obs, np.float32))[None]
-        while True:
-            if obs_t is None:
-                action = self.expert.act(obs[None], batch_info(info))[0]  # type: ignore[union-attr]
+    # ---- stepping ------------------------------------------------------------------------
+    def _begin(self, s: int) -> None:
+        lane = self.lanes_state[s]
+        lane.phase = self.lanes.begin_episode(s)
+        lane.obs, lane.info = lane.env.reset(seed=episode_seed(lane.seed, lane.episodes))
+        lane.ret, lane.steps, lane.in_episode = 0.0, 0, True
+        expert_acts = lane.phase in self.spec.expert_phases
+        if expert_acts:
+            assert lane.expert is not None
+            lane.expert.reset(1)
+        # the tensor the learner acts on; handed to the update before (its graph may compute
+        # the action). An expert phase acts on numpy and has no update: no tensor there.
+        lane.obs_t = None if expert_acts else torch.from_numpy(np.asarray(lane.obs, np.float32))[None]
+
+    def _active(self) -> list[int]:
+        """Lanes that step: all of a lockstep batch, else those with episodes left to record."""
+        return [s for s, lane in enumerate(self.lanes_state)
+                if self.lanes.lockstep or lane.episodes < self.cfg.train.episodes]
+
+    def _step(self, active: Sequence[int]) -> list[EpisodeEnd]:
+        """One env step of every lane in ``active``; returns the episodes that ended."""
+        lanes, states = self.lanes, self.lanes_state
+        phases = lanes.acting_phases()
+        experts = self.spec.expert_phases
+        learning = [s for s in active if phases[s] not in experts]
+        actions: dict[int, Any] = {}
+        if learning:
+            single = states[learning[0]].obs_t if len(learning) == 1 else None
+            if single is not None:
+                obs_t = single
             else:
-                action = agent.act(obs_t)[0].numpy()
-            next_obs, reward, terminated, truncated, info = env.step(action)
-            replay.add(obs, action, float(reward), next_obs, bool(terminated))
+                obs_t = torch.from_numpy(np.stack([np.asarray(states[s].obs, np.float32) for s in learning]))
+            acts = lanes.act(obs_t, learning).numpy()
+            actions = {s: acts[k] for k, s in enumerate(learning)}
+        ended: list[EpisodeEnd] = []
+        next_obs: list[torch.Tensor | None] = []
+        for s in active:
+            lane = states[s]
+            if s in actions:
+                action = actions[s]
+            else:
+                assert lane.expert is not None
+                action = lane.expert.act(lane.obs[None], batch_info(lane.info))[0]
+            nxt, reward, terminated, truncated, lane.info = lane.env.step(action)
+            lanes.replay(s).add(lane.obs, action, float(reward), nxt, bool(terminated))
             done = terminated or truncated
-            if obs_t is not None:
-                obs_t = torch.from_numpy(np.asarray(next_obs, np.float32))[None]
-            agent.learn_step(replay, None if done else obs_t)
-            ret += float(reward)
-            steps += 1
-            obs = next_obs
+            if lane.obs_t is not None:
+                lane.obs_t = torch.from_numpy(np.asarray(nxt, np.float32))[None]
+            next_obs.append(None if done else lane.obs_t)
+            lane.ret += float(reward)
+            lane.steps += 1
+            lane.obs = nxt
             if done:
-                break
-        return phase, ret, steps
+                lane.in_episode = False
+                ended.append(EpisodeEnd(s, lane.phase, lane.ret, lane.steps))
+        lanes.learn_step(active, next_obs)
+        return ended
+
+    def run_episode(self) -> list[EpisodeEnd]:
+        """Step every active lane until at least one episode ends; returns the episodes that
+        ended (a single-seed run: exactly one). Their statistics are :meth:`SeedLanes.end_episode`'s
+        to collect (:meth:`run` does)."""
+        active = self._active()
+        if not active:
+            raise RuntimeError(f"every seed has played its train.episodes = {self.cfg.train.episodes}")
+        for s in active:
+            if not self.lanes_state[s].in_episode:
+                self._begin(s)
+        while True:
+            ended = self._step(active)
+            if ended:
+                return ended
 
     # ---- the run --------------------------------------------------------------------------
-    def run(self) -> list[EpisodeRecord]:
-        """Train to ``train.episodes``; returns the records written by this call (with
-        ``train.n_seeds`` > 1: every seed's, one after another, into ``RUN_DIR/seed-N``)."""
-        cfg = self.cfg
-        if self.seed_batch is not None:
-            self.run_dir.mkdir(parents=True, exist_ok=True)
-            dump_config(cfg, self.run_dir / "config.yaml")
-            return [r for recs in self.seed_batch.run() for r in recs]
-        self.run_dir.mkdir(parents=True, exist_ok=True)
-        dump_config(cfg, self.run_dir / "config.yaml")
-        self._prepare_csv()
-        writer = self._tensorboard()
-        bar = self._progress_bar()
-        t0 = time.perf_counter()
-        records: list[EpisodeRecord] = []
+    def _record(self, end: EpisodeEnd, bar: Any) -> ProgressRow | None:
+        """Close lane ``end.lane``'s episode: its statistics, and (while it has episodes left to
+        record) a progress row, TensorBoard scalars, the bar, checkpoint and final actor."""
+        cfg, lane = self.cfg, self.lanes_state[end.lane]
+        stats = self.lanes.end_episode(end.lane)
+        recording = lane.episodes < cfg.train.episodes
+        lane.episodes += 1
+        if not recording:
+            return None
+        lane.env_steps += end.steps
+        wall = self.wall_offset_s + time.perf_counter() - self._t0
+        row = ProgressRow(lane.episodes, lane.env_steps, end.phase, end.episode_return / end.steps,
+                          end.episode_return, stats["bc_loss"], stats["critic_loss"],
+                          stats["actor_loss"], stats["mean_q"], wall)
+        append_progress(lane.run_dir / PROGRESS_FILE, row)
+        if lane.writer is not None:
+            for k in PROGRESS_COLUMNS[3:9]:
+                v = getattr(row, k)
+                if not math.isnan(v):
+                    lane.writer.add_scalar(f"train/{k}", v, row.episode)
+        if bar is not None:
+            loss = row.bc_loss if end.phase in self.spec.expert_phases else row.critic_loss
+            bar.set_postfix(phase=end.phase, R=f"{row.mean_step_reward:.3g}", loss=f"{loss:.3g}")
+            bar.update(1)
         every = cfg.train.checkpoint_every
+        if self.lanes.n_seeds == 1 and (
+                (every and lane.episodes % every == 0) or lane.episodes == cfg.train.episodes):
+            self.save_checkpoint(wall)
+        if lane.episodes == cfg.train.episodes:
+            lane.final_actor = self.lanes.actor_of(end.lane)
+        return row
+
+    def run(self) -> list[ProgressRow]:
+        """Train every seed to ``train.episodes``; returns the rows written by this call (with
+        several seeds: in the order their episodes ended)."""
+        cfg = self.cfg
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        dump_config(cfg, self.run_dir / CONFIG_FILE)
+        for lane in self.lanes_state:
+            lane.run_dir.mkdir(parents=True, exist_ok=True)
+            if lane.run_dir != self.run_dir:
+                dump_config(lane.cfg, lane.run_dir / CONFIG_FILE)
+            path = lane.run_dir / PROGRESS_FILE
+            if self.resume and path.exists():
+                truncate_progress(path, lane.episodes)
+            else:
+                start_progress(path)
+            lane.writer = self._tensorboard(lane)
+        bar = self._progress_bar()
+        self._t0 = time.perf_counter()
+        rows: list[ProgressRow] = []
         try:
-            while self.episode < cfg.train.episodes:
-                t_ep = time.perf_counter()
-                phase, ret, steps = self.run_episode()
-                stats = self.agent.end_episode(self.replay)
-                self.episode += 1
-                self.env_steps += steps
-                wall = self.wall_offset_s + time.perf_counter() - t0
-                rec = EpisodeRecord(self.episode, self.env_steps, phase, ret / steps, ret,
-                                    stats["bc_loss"], stats["critic_loss"], stats["actor_loss"],
-                                    stats["mean_q"], wall)
-                records.append(rec)
-                self._append_csv(rec)
-                if writer is not None:
-                    for k in CSV_COLUMNS[3:9]:
-                        v = getattr(rec, k)
-                        if not math.isnan(v):
-                            writer.add_scalar(f"train/{k}", v, rec.episode)
-                if bar is not None:
-                    sps = steps / max(time.perf_counter() - t_ep, 1e-9)
-                    loss = rec.bc_loss if phase == "imitation" else rec.critic_loss
-                    bar.set_postfix(phase=phase, R=f"{rec.mean_step_reward:.3g}",
-                                    loss=f"{loss:.3g}", sps=f"{sps:.0f}")
-                    bar.update(1)
-                if (every and self.episode % every == 0) or self.episode == cfg.train.episodes:
-                    self.save_checkpoint(wall)
+            while self._active() and any(lane.episodes < cfg.train.episodes for lane in self.lanes_state):
+                for end in self.run_episode():
+                    row = self._record(end, bar)
+                    if row is not None:
+                        rows.append(row)
         finally:
             if bar is not None:
                 bar.close()
-            if writer is not None:
-                writer.close()
+            for lane in self.lanes_state:
+                if lane.writer is not None:
+                    lane.writer.close()
         self.export()
-        return records
+        return rows
 
-    def _prepare_csv(self) -> None:
-        """Start progress.csv, or on resume keep exactly the rows up to the checkpoint."""
-        if not self.resume or not self.csv_path.exists():
-            start_csv(self.csv_path)
-            return
-        with self.csv_path.open(newline="") as fh:
-            rows = list(csv.reader(fh))
-        kept = [rows[0]] + [r for r in rows[1:] if r and int(r[0]) <= self.episode]
-        tmp = self.csv_path.with_name(".progress.csv.tmp")
-        with tmp.open("w", newline="") as fh:
-            csv.writer(fh).writerows(kept)
-        tmp.replace(self.csv_path)
-
-    def _append_csv(self, rec: EpisodeRecord) -> None:
-        append_csv(self.csv_path, rec)
-
-    def _tensorboard(self) -> Any:
+    def _tensorboard(self, lane: Lane) -> Any:
         if not self.cfg.train.tensorboard:
             return None
         from torch.utils.tensorboard import SummaryWriter
 
-        return SummaryWriter(str(self.run_dir / "tb"), purge_step=self.episode + 1 if self.resume else None)
+        return SummaryWriter(str(lane.run_dir / TENSORBOARD_DIR),
+                             purge_step=lane.episodes + 1 if self.resume else None)
 
     def _progress_bar(self) -> Any:
         if not self.cfg.train.progress_bar:
             return None
         from tqdm import tqdm
 
-        return tqdm(total=self.cfg.train.episodes, initial=self.episode, unit="ep",
-                    desc=f"{self.cfg.algo.name} {self.cfg.env.task}", dynamic_ncols=True)
+        n = self.lanes.n_seeds
+        seeds = f" x {n} seeds" if n > 1 else ""
+        return tqdm(total=self.cfg.train.episodes * n, initial=sum(x.episodes for x in self.lanes_state),
+                    unit="ep", desc=f"{self.cfg.algo.name} {self.cfg.env.task}{seeds}", dynamic_ncols=True)
 
     # ---- export ----------------------------------------------------------------------------
     def export(self) -> None:
-        """Write actor.safetensors, actor.onnx and policy.json into the run folder."""
-        export_run(self.agent.actor, self.env, self.cfg, self.run_dir, self.episode, self.env_steps)
-
-
-def read_run_config(run_dir: str | Path) -> Config:
-    """The resolved config saved in a run folder."""
-    import yaml
-
-    path = Path(run_dir) / "config.yaml"
-    if not path.exists():
-        raise FileNotFoundError(f"no config.yaml in run folder {run_dir}")
-    return config_from_dict(yaml.safe_load(path.read_text(encoding="utf-8")))
-
-
-def evaluate_actor(actor: Actor, cfg: Config, episodes: int = 1, seed: int = 10_000,
+        """Write each seed's actor.safetensors, actor.onnx and policy.json into its run folder."""
+        for s, lane in enumerate(self.lanes_state):
+            actor = lane.final_actor if lane.final_actor is not None else self.lanes.actor_of(s)
+            export_run(actor, lane.env, lane.cfg, lane.run_dir, lane.episodes, lane.env_steps)
+def evaluate_actor(actor: torch.nn.Module, cfg: Config, episodes: int = 1, seed: int = 10_000,
                    **env_overrides: Any) -> float:
     """Mean undiscounted return of the deterministic actor over ``episodes`` (env options of
     ``cfg`` with ``env_overrides``)."""
