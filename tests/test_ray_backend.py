@@ -1,10 +1,12 @@
 """The Ray backend on a local Ray (2 CPUs, this machine only): a 2x2 grid with a worker killed
 mid-run still gives all four results, resumed from the checkpoint, identical in form and (same
-seeds) in numbers to the local backend's."""
+seeds) in numbers to the local backend's; a seed batch is one Ray task; Tune's search."""
 
 from __future__ import annotations
 
 import csv
+import dataclasses
+import io
 import json
 import os
 import signal
@@ -17,7 +19,15 @@ import pytest
 
 ray = pytest.importorskip("ray")
 
-from uuvrl.experiments.sweep import expand_grid, run_local, run_ray, write_summary  # noqa: E402
+from uuvrl.experiments.sweep import (  # noqa: E402
+    Progress,
+    RayBackend,
+    expand_grid,
+    run_local,
+    run_ray,
+    run_specs,
+    write_summary,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 GRID = {
@@ -96,6 +106,35 @@ def test_ray_grid_survives_a_killed_worker_and_matches_the_local_backend(local_r
     # the retried run restarted from its checkpoint: progress.csv holds each episode once
     with (out_ray / "runs" / killed[0] / "progress.csv").open() as fh:
         assert [int(r["episode"]) for r in csv.DictReader(fh)] == list(range(1, 17))
+
+
+def test_a_seed_batch_is_one_ray_task(local_ray: Any, tmp_path: Path) -> None:
+    # fakes defined here, so that Ray ships them by value (a test module is not importable there)
+    def one(spec: Any, out: str) -> dict[str, Any]:
+        import os
+
+        return {"run_id": spec.run_id, "status": "ok", "wall_s": 0.0, "worker": {"pid": os.getpid()}}
+
+    def batch(units: list[dict[str, Any]], out: str) -> list[dict[str, Any]]:
+        import json
+        import os
+        from pathlib import Path
+
+        ids = [u["run_id"] for u in units]
+        (Path(out) / f"batch-call-{ids[0]}.json").write_text(json.dumps(ids))
+        return [{"run_id": i, "status": "ok", "wall_s": 0.0, "worker": {"pid": os.getpid()},
+                 "seed_batch": {"runs": ids}} for i in ids]
+
+    batched = [dataclasses.replace(s, batch="b") for s in expand_grid({**GRID, "grid": {"algo.tau": [0.01]}})]
+    single = expand_grid({**GRID, "grid": {"algo.tau": [0.02]}, "seeds": [0]})
+    specs = [*batched, *single]
+    backend = RayBackend(runner=one, batch_runner=batch, poll_s=0.05)
+    results = run_specs(backend, specs, tmp_path, Progress(3, None, 1, io.StringIO()))
+    calls = [json.loads(p.read_text()) for p in tmp_path.glob("batch-call-*.json")]
+    assert calls == [[s.run_id for s in batched]]  # both seeds in one call of the batch runner
+    assert [r["run_id"] for r in results] == [s.run_id for s in specs]
+    assert results[0]["worker"]["pid"] == results[1]["worker"]["pid"] != os.getpid()
+    assert "seed_batch" not in results[2]
 
 
 def test_tune_search_averages_the_objective_over_seeds(local_ray: Any, tmp_path: Path) -> None:

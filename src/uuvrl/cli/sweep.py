@@ -1,4 +1,5 @@
-"""``uuvrl sweep GRID.yaml [--backend local|ray] [--address ADDR] [--workers N] [--out DIR]``."""
+"""``uuvrl sweep GRID.yaml [--backend NAME] [--address ADDR] [--workers N] [--out DIR]``: a grid's runs
+on a backend of :data:`uuvrl.experiments.sweep.BACKENDS`, then its report."""
 
 from __future__ import annotations
 
@@ -9,14 +10,18 @@ HELP = "run a grid of training runs (config fields x seeds x scenarios) locally 
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from uuvrl.experiments.sweep import BACKENDS
+
     p.add_argument("grid", type=Path, help="grid file (see configs/sweeps/ and docs/experiments.md)")
-    p.add_argument("--backend", choices=["local", "ray"], default="local",
-                   help="local: a process pool on this machine (default); ray: one Ray task per run")
+    p.add_argument("--backend", choices=list(BACKENDS), default="local",
+                   help="local: a process pool on this machine (default); ray: one Ray task per run "
+                        "or seed batch")
     p.add_argument("--address", default=None,
                    help="Ray cluster address (e.g. auto or ray://HOST:10001); default: start a local Ray")
     p.add_argument("--workers", type=int, default=None,
                    help="parallel runs (local: processes, default = the cores; ray: CPUs of a local Ray)")
-    p.add_argument("--cpus-per-run", type=float, default=1.0, help="Ray CPUs per run (default 1)")
+    p.add_argument("--cpus-per-run", type=float, default=1.0,
+                   help="Ray CPUs per task, a run or a seed batch (default 1)")
     p.add_argument("--out", type=Path, default=None,
                    help="output folder (default out/sweeps/GRID-NAME); a shared path for a Ray cluster")
     p.add_argument("--dry-run", action="store_true", help="list the runs and exit")
@@ -27,7 +32,16 @@ def run(args: argparse.Namespace) -> int:
 
     from uuvrl.cli import CLIError
     from uuvrl.experiments.report import render_sweep_report
-    from uuvrl.experiments.sweep import load_grid, run_sweep, search_table, write_json
+    from uuvrl.experiments.sweep import (
+        BackendOptions,
+        SearchBackend,
+        get_backend,
+        load_grid,
+        read_rows_csv,
+        run_sweep,
+        search_table,
+    )
+    from uuvrl.io import write_json
 
     grid, specs = load_grid(args.grid)
     if args.workers is not None and args.workers < 1:
@@ -39,22 +53,18 @@ def run(args: argparse.Namespace) -> int:
         print(f"{len(specs)} runs into {out}")
         return 0
     workers = args.workers or grid.get("workers")
-    if "search" in grid and args.backend == "ray":
-        from uuvrl.experiments.sweep import run_tune_search
-
-        print(f"search with Ray Tune into {out}", file=sys.stderr)
-        found = run_tune_search(grid, args.grid.parent, out, args.address, workers, args.cpus_per_run,
-                                str(args.grid))
+    backend = get_backend(args.backend, BackendOptions(workers, args.address, args.cpus_per_run))
+    if "search" in grid and isinstance(backend, SearchBackend):  # the backend's own search engine
+        print(f"search on the {backend.name} backend into {out}", file=sys.stderr)
+        found = backend.search(grid, args.grid.parent, out, str(args.grid))
         render_sweep_report(out)
         best = found["trials"][0] if found["trials"] else None
         print(f"best trial: {best}; wrote {out}/search.json, results.csv, REPORT.md")
         return 1 if any(t["error"] for t in found["trials"]) else 0
-    print(f"{len(specs)} runs into {out} on the {args.backend} backend", file=sys.stderr)
-    _, summary = run_sweep(specs, out, args.backend, workers, args.address, args.cpus_per_run,
-                                 meta={"grid": str(args.grid), "command": " ".join(sys.argv)})
-    if "search" in grid:
-        from uuvrl.experiments.sweep import read_rows_csv
-
+    print(f"{len(specs)} runs into {out} on the {backend.name} backend", file=sys.stderr)
+    _, summary = run_sweep(specs, out, backend, workers,
+                           meta={"grid": str(args.grid), "command": " ".join(sys.argv)})
+    if "search" in grid:  # points sampled by load_grid, ranked here
         s = grid["search"]
         metric = s.get("metric", "trained.final_reward")
         table = search_table(read_rows_csv(out / "results.csv"), metric, s.get("mode", "max"))

@@ -21,7 +21,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from uuvrl.experiments.sweep import RunSpec, baseline_spec, run_id_for, run_sweep, write_json
+from uuvrl.experiments.sweep import RunSpec, baseline_spec, run_id_for, run_sweep
+from uuvrl.io import write_json
 from uuvrl.tasks.ids import TASK_SPECS, task_spec
 
 ALGORITHMS = ("il-td3", "td3", "ddpg")

@@ -14,7 +14,6 @@ Every number comes from files in the folder (``runs/*/result.json``, ``progress.
 
 from __future__ import annotations
 
-import csv
 import dataclasses
 import datetime as _dt
 import gzip
@@ -48,6 +47,7 @@ from uuvrl.experiments.sweep import (
     write_json,
     write_rows_csv,
 )
+from uuvrl.experiments.timeseries import read_timeseries
 from uuvrl.io import atomic_write_text
 
 SETTLING_BAND = {"z": 0.15, "phi": 0.05, "theta": 0.05}
@@ -63,31 +63,8 @@ UNITS = {"z": "m", "phi": "rad", "theta": "rad"}
 # ---- records back from CSV ------------------------------------------------------------------
 def record_from_timeseries(path: str | Path, label: str = "") -> EpisodeRecord:
     """An :class:`EpisodeRecord` rebuilt from a ``timeseries.csv`` or ``timeseries.csv.gz``
-    (observations are not stored: a zero column stands in)."""
-    path = Path(path)
-    opener = gzip.open if path.suffix == ".gz" else open
-    with opener(path, "rt", newline="") as fh:
-        rows = list(csv.reader(fh))
-    head, body = rows[0], np.array([[float(v) if v else np.nan for v in r] for r in rows[1:]])
-    col = {name: body[:, i] for i, name in enumerate(head)}
-    ref_names = tuple(h[:-4] for h in head if h.endswith("_ref"))
-    first_ref = next(i for i, h in enumerate(head) if h.endswith("_ref"))
-    state_names = tuple(head[1:first_ref])
-    thrusters = tuple(h[: -len("_command_n")] for h in head if h.endswith("_command_n"))
-    actions = tuple(h[len("action_"):] for h in head if h.startswith("action_"))
-    t = col["t_s"]
-    n = len(t) - 1
-    terms = {h[len("reward_"):]: col[h][:n] for h in head if h.startswith("reward_")}
-    return EpisodeRecord(
-        t=t, states=np.stack([col[s] for s in state_names], axis=1),
-        references=np.stack([col[f"{r}_ref"] for r in ref_names], axis=1),
-        observations=np.zeros((n + 1, 1)),
-        actions=np.stack([col[f"action_{a}"][:n] for a in actions], axis=1),
-        thrust_command_n=np.stack([col[f"{f}_command_n"][:n] for f in thrusters], axis=1),
-        thrust_applied_n=np.stack([col[f"{f}_applied_n"][:n] for f in thrusters], axis=1),
-        rewards=col["reward"][:n], reward_terms=terms, terminated=False, truncated=True,
-        state_names=state_names, reference_names=ref_names, thruster_names=thrusters,
-        action_names=actions, dt=float(t[1] - t[0]) if n else 0.0, label=label)
+    (:func:`~uuvrl.experiments.timeseries.read_timeseries`, the format's owner)."""
+    return read_timeseries(path, label)
 
 
 def read_progress_csv(path: Path) -> dict[str, np.ndarray]:
