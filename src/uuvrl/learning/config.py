@@ -104,7 +104,10 @@ class AlgoConfig:
     def __post_init__(self) -> None:
         from uuvrl.learning import registry  # the learners' own checks (e.g. DDPG's switches)
 
-        registry.get(self.name).validate(self)
+        try:
+            registry.get(self.name).validate(self)
+        except registry.LearnerUnavailable:
+            pass  # no torch here: the config reads back (reports), training will say why not
         for key in ("batch_size", "buffer_size", "policy_delay", "updates_per_step", "bc_batch_size"):
             if getattr(self, key) < 1:
                 raise ValueError(f"algo.{key} must be >= 1, got {getattr(self, key)}")

@@ -68,9 +68,15 @@ class LearnerSpec:
     """Config files (relative to the repository's ``configs/``) that run this learner."""
 
 
+class LearnerUnavailable(ValueError):
+    """A learner name that cannot be checked here: the built-in learners need torch, which this
+    install lacks (configs still read back, for reports; training needs the ``learn`` extra)."""
+
+
 _REGISTRY: dict[str, LearnerSpec] = {}
 _SEED_BATCHES: dict[str, Callable[[int, int, Config, Sequence[int]], SeedLanes]] = {}
 _loaded = False
+_missing: ModuleNotFoundError | None = None
 
 
 def register(spec: LearnerSpec, replace: bool = False) -> LearnerSpec:
@@ -99,7 +105,7 @@ def register_seed_batch(name: str, make: Callable[[int, int, Config, Sequence[in
 
 
 def _load_builtins() -> None:
-    global _loaded
+    global _loaded, _missing
     if _loaded:
         return
     _loaded = True
@@ -109,6 +115,7 @@ def _load_builtins() -> None:
     except ModuleNotFoundError as err:  # no torch (an ONNX-only install): no built-in learners
         if err.name != "torch":
             raise
+        _missing = err
     for ep in metadata.entry_points(group=ENTRY_POINT_GROUP):
         importlib.import_module(ep.value.split(":")[0])
 
@@ -126,6 +133,10 @@ def get(name: str) -> LearnerSpec:
     try:
         return _REGISTRY[name]
     except KeyError:
+        if _missing is not None:
+            raise LearnerUnavailable(
+                f"config key 'algo.name': learner {name!r} cannot be loaded without torch "
+                f"({_missing}); install uuvrl's 'learn' extra to train") from None
         allowed = ", ".join(repr(n) for n in _REGISTRY)
         raise ValueError(f"config key 'algo.name': {name!r} is not a registered learner; "
                          f"expected one of {allowed}") from None
