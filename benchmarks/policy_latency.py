@@ -19,9 +19,9 @@ import numpy as np
 
 def random_actor_dir(folder: Path) -> Path:
     """A 300-200-100 actor with random weights exported as ``actor.onnx`` + ``policy.json``."""
-    import json
-
     from onnx import TensorProto, helper, numpy_helper
+
+    from uuvrl.policy_file import PolicyFile
 
     rng = np.random.default_rng(0)
     sizes = [6, 300, 200, 100, 4]
@@ -43,10 +43,10 @@ def random_actor_dir(folder: Path) -> Path:
     model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)])
     model.ir_version = 8
     (folder / "actor.onnx").write_bytes(model.SerializeToString())
-    names = ["z_err", "phi_err", "theta_err", "w", "p", "q"]
-    meta = {"dt_s": 0.1, "task": "depth-attitude", "observation": {"names": names},
-            "action": {"names": ["F5", "F6", "F7", "F8"], "thrust_limit_n": [39.9] * 4}}
-    (folder / "policy.json").write_text(json.dumps(meta))
+    PolicyFile(observation_names=("z_err", "phi_err", "theta_err", "w", "p", "q"),
+               thruster_names=("F5", "F6", "F7", "F8"), thrust_limit_n=(39.9,) * 4, dt_s=0.1,
+               task="depth-attitude", env_id="uuvrl/BlueROV2DepthAttitude-v0", env_options={},
+               algorithm="random").write(folder / "policy.json")
     return folder
 
 
@@ -55,11 +55,12 @@ def main() -> None:
     p.add_argument("path", nargs="?", default=None, help="run folder or actor.onnx (default: random actor)")
     p.add_argument("--n", type=int, default=5000, help="timed calls (default 5000)")
     args = p.parse_args()
-    from uuvrl.controllers.policy import OnnxPolicy, read_policy_json
+    from uuvrl.controllers.policy import OnnxPolicy
+    from uuvrl.policy_file import read_policy_file
 
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(args.path) if args.path else random_actor_dir(Path(tmp))
-        policy = (OnnxPolicy(path, read_policy_json(path.parent)) if path.suffix == ".onnx"
+        policy = (OnnxPolicy(path, read_policy_file(path.parent)) if path.suffix == ".onnx"
                   else OnnxPolicy.from_run(path))
         obs = np.random.default_rng(1).normal(size=(args.n, 1, policy.obs_dim)).astype(np.float32)
         for i in range(200):  # warm-up

@@ -19,7 +19,7 @@ from uuvrl.demonstrations import (
     record_demonstrations,
 )
 from uuvrl.envs import UUVVectorEnv
-from uuvrl.experiments.episode import run_episode, run_episodes
+from uuvrl.rollout import run_episode, run_episodes
 
 
 def short_env(**kw):

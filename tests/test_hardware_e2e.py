@@ -21,7 +21,7 @@ from uuvrl.hardware.deploy import (
     DeployConfig,
     DeployError,
     Deployment,
-    load_controller,
+    deploy_controller,
 )
 from uuvrl.hardware.logplot import plot_log, read_log
 from uuvrl.hardware.mavlink_link import (
@@ -50,7 +50,7 @@ def free_port() -> int:
 
 
 def pid(rate_hz: float) -> ControllerAdapter:
-    return load_controller("pid", VEH, "depth-attitude", 1.0 / rate_hz)
+    return deploy_controller("pid", VEH, "depth-attitude", 1.0 / rate_hz)
 
 
 class NaNAfter:
@@ -330,7 +330,7 @@ def clone_pid(run_dir: Path, episodes: int = 24, updates: int = 1500, seed: int 
 
     env = gym.make("uuvrl/BlueROV2DepthAttitude-v0", **ENV_OPTIONS)
     u = env.unwrapped
-    expert = load_controller("pid", VEH, "depth-attitude", DT).controller
+    expert = deploy_controller("pid", VEH, "depth-attitude", DT).controller
     obs_l, act_l = [], []
     for ep in range(episodes):
         obs, info = env.reset(seed=seed + ep)
@@ -367,7 +367,7 @@ def clone_pid(run_dir: Path, episodes: int = 24, updates: int = 1500, seed: int 
 
 def test_bc_policy_exported_to_onnx_flies_the_twin(tmp_path: Path) -> None:
     run = clone_pid(tmp_path / "run")
-    ctrl = load_controller(str(run), VEH, "depth-attitude", DT)
+    ctrl = deploy_controller(str(run), VEH, "depth-attitude", DT)
     assert type(ctrl.controller).__name__ == "OnnxPolicy"
     assert list(ctrl.thrusters) == [4, 5, 6, 7]
     dep, twin, _ = rig(ctrl, duration_s=30.0)
@@ -378,7 +378,7 @@ def test_bc_policy_exported_to_onnx_flies_the_twin(tmp_path: Path) -> None:
     print(f"bc policy settled |error| z, phi, theta: {err}")
     assert err[0] < 0.15 and err[1] < 0.08 and err[2] < 0.08, (err, start_err)
     # the same file also loads by its .onnx path
-    by_file = load_controller(str(run / "actor.onnx"), VEH, "depth-attitude", DT)
+    by_file = deploy_controller(str(run / "actor.onnx"), VEH, "depth-attitude", DT)
     assert by_file.thrusters.tolist() == [4, 5, 6, 7]
 
 

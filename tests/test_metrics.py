@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from uuvrl.experiments.episode import EpisodeRecord
 from uuvrl.experiments.metrics import episode_metrics, overshoot, settling_time, travel_direction
+from uuvrl.rollout import EpisodeRecord
 
 
 def make_record(t, z, z_ref, thrust=None, rewards=None, phi=None, phi_ref=None):

@@ -11,7 +11,7 @@ import pytest
 import torch
 
 from uuvrl.cli import main
-from uuvrl.controllers.policy import OnnxPolicy, TorchPolicy
+from uuvrl.controllers.policy import OnnxPolicy
 from uuvrl.learning.checkpoint import CheckpointError
 from uuvrl.learning.config import (
     Config,
@@ -21,6 +21,7 @@ from uuvrl.learning.config import (
     load_config,
 )
 from uuvrl.learning.export import load_actor, torch_thrust
+from uuvrl.learning.policy import TorchPolicy
 from uuvrl.learning.trainer import CSV_COLUMNS, Trainer
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -42,7 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from uuvrl.controllers.base import Controller
-from uuvrl.experiments.episode import EpisodeRecord, run_episode, run_episodes
+from uuvrl.rollout import EpisodeRecord, run_episode, run_episodes
 
 FORMAT = "uuvrl-demonstrations"
 FORMAT_VERSION = 1

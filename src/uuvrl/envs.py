@@ -85,7 +85,7 @@ def actuated_thrusters(vehicle: Vehicle, use_horizontal: bool = False) -> NDArra
 
 
 @dataclass(frozen=True)
-class EnvConfig:
+class EnvOptions:
     """The env's keyword options, validated (unknown names are rejected, listing these)."""
 
     task: str | Task = "depth-attitude"
@@ -125,7 +125,7 @@ class EnvConfig:
     """RK4 sub-steps per control step (None: the simulator's default)."""
 
     @classmethod
-    def from_options(cls, options: Mapping[str, Any]) -> EnvConfig:
+    def from_options(cls, options: Mapping[str, Any]) -> EnvOptions:
         """Build from keyword options, naming unknown ones and listing the allowed."""
         allowed = [f.name for f in dataclasses.fields(cls)]
         bad = sorted(set(options) - set(allowed))
@@ -141,7 +141,7 @@ class EpisodeEngine:
     thrust (F_{t-1} of the smoothness term), lagged thrust, and what the last step reported.
     """
 
-    def __init__(self, config: EnvConfig, n: int) -> None:
+    def __init__(self, config: EnvOptions, n: int) -> None:
         self.config = cfg = config
         self.n = int(n)
         self.task: Task = get_task(cfg.task, cfg.task_params)
@@ -504,14 +504,14 @@ class _EngineAccess:
 
 
 class UUVEnv(_EngineAccess, gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
-    """One vehicle on one task; options are the fields of :class:`EnvConfig` (``docs/envs.md``)."""
+    """One vehicle on one task; options are the fields of :class:`EnvOptions` (``docs/envs.md``)."""
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 10}  # noqa: RUF012
 
     def __init__(self, render_mode: str | None = None, **options: Any) -> None:
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode {render_mode!r} is not allowed; choose None or 'rgb_array'")
-        self.engine = EpisodeEngine(EnvConfig.from_options(options), 1)
+        self.engine = EpisodeEngine(EnvOptions.from_options(options), 1)
         self.render_mode = render_mode
         self.metadata = {**type(self).metadata, "render_fps": max(1, round(1.0 / self.dt))}
         self.observation_space, self.action_space = _spaces(self.engine)
@@ -565,7 +565,7 @@ class UUVVectorEnv(_EngineAccess, gymnasium.vector.VectorEnv):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         self.num_envs = int(num_envs)
-        self.engine = EpisodeEngine(EnvConfig.from_options(options), self.num_envs)
+        self.engine = EpisodeEngine(EnvOptions.from_options(options), self.num_envs)
         self.single_observation_space, self.single_action_space = _spaces(self.engine)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
@@ -694,7 +694,7 @@ __all__ = [
     "ENV_IDS",
     "INFO_KEYS",
     "SCENARIOS",
-    "EnvConfig",
+    "EnvOptions",
     "EpisodeEngine",
     "UUVEnv",
     "UUVVectorEnv",

@@ -64,7 +64,7 @@ def _raise_interrupt(signum: int, frame: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from uuvrl.hardware.deploy import DeployConfig, DeployError, Deployment, load_controller
+    from uuvrl.hardware.deploy import DeployConfig, DeployError, Deployment, deploy_controller
     from uuvrl.hardware.mavlink_link import MavLink, MavutilTransport, WallClock
     from uuvrl.hardware.safety import SafetyLimits
     from uuvrl.hardware.signing import load_key
@@ -73,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
     target = parse_target(args.target)
     vehicle = get_vehicle("bluerov2-heavy")
     dt = 1.0 / args.rate
-    controller = load_controller(args.controller, vehicle, args.task, dt, args.pid_reading)
+    controller = deploy_controller(args.controller, vehicle, args.task, dt, args.pid_reading)
     if abs(controller.dt - dt) > 1e-9:
         print(f"note: the controller was made for dt = {controller.dt:g} s, the loop runs at {dt:g} s")
     limits = SafetyLimits(max_thrust_n=args.max_thrust, max_slew_us_per_s=args.max_slew,

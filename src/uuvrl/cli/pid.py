@@ -37,10 +37,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-attitude-priority", action="store_true",
                         help="let a saturated heave command override roll/pitch (off by default)")
     parser.add_argument("--seed", type=int, default=0, help="env seed (default 0)")
-    parser.add_argument("--band-m", type=float, default=0.05,
-                        help="settling band for depth, m (default 0.05)")
-    parser.add_argument("--band-rad", type=float, default=0.05,
-                        help="settling band for angles, rad (default 0.05)")
+    from uuvrl.experiments.metrics import DEFAULT_BANDS
+
+    band_m, band_rad = DEFAULT_BANDS["z"], DEFAULT_BANDS["phi"]
+    parser.add_argument("--band-m", type=float, default=band_m,
+                        help=f"settling band for depth, m (default {band_m:g})")
+    parser.add_argument("--band-rad", type=float, default=band_rad,
+                        help=f"settling band for angles, rad (default {band_rad:g})")
     parser.add_argument("--label", default="PID", help="legend label (default PID)")
     parser.add_argument("--out", required=True, type=Path, help="output folder (created)")
 
@@ -83,9 +86,9 @@ def run(args: argparse.Namespace) -> int:
 
     import uuvrl  # noqa: F401  (registers the env ids)
     from uuvrl.controllers.pid import PIDController
-    from uuvrl.experiments.episode import run_episode
     from uuvrl.experiments.metrics import episode_metrics
     from uuvrl.experiments.plotting import plot_episodes, plot_pid_terms
+    from uuvrl.rollout import run_episode
 
     for flag, value in (("--band-m", args.band_m), ("--band-rad", args.band_rad)):
         if not value > 0:

@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
 
-INFO_KEYS: tuple[str, ...] = ("state", "reference", "t")
+CONTROLLER_INFO_KEYS: tuple[str, ...] = ("state", "reference", "t")
 """The ``info`` entries every controller may read (batched along axis 0)."""
 
 
@@ -49,7 +49,7 @@ def batch_info(info: Mapping[str, Any]) -> dict[str, Any]:
     entries are passed through unchanged.
     """
     out = dict(info)
-    for key in INFO_KEYS:
+    for key in CONTROLLER_INFO_KEYS:
         if key not in info:
             continue
         arr = np.asarray(info[key], dtype=np.float64)
@@ -64,9 +64,11 @@ def check_info(
 
     Raises ``KeyError``/``ValueError`` naming the missing key or the bad shape.
     """
-    for key in INFO_KEYS:
+    for key in CONTROLLER_INFO_KEYS:
         if key not in info:
-            raise KeyError(f"controller info is missing {key!r}; it needs {list(INFO_KEYS)}")
+            raise KeyError(
+                f"controller info is missing {key!r}; it needs {list(CONTROLLER_INFO_KEYS)}"
+            )
     state = np.asarray(info["state"], dtype=np.float64)
     ref = np.asarray(info["reference"], dtype=np.float64)
     t = np.asarray(info["t"], dtype=np.float64)

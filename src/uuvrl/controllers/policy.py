@@ -1,18 +1,18 @@
-"""Learned policies behind the :class:`~uuvrl.controllers.base.Controller` protocol.
+"""The ONNX policy behind the :class:`~uuvrl.controllers.base.Controller` protocol.
 
-- :class:`TorchPolicy`: the torch actor from a run folder (``actor.safetensors`` +
-  ``policy.json``) or from an :class:`~uuvrl.learning.networks.Actor` in memory.
 - :class:`OnnxPolicy`: ``actor.onnx`` + ``policy.json`` run by onnxruntime only. This module does
-  not import torch at module level, so the ONNX policy works where torch is not installed (the
-  ``deploy`` extra).
+  not import torch, so the ONNX policy works where torch is not installed (the ``deploy`` extra).
+- :class:`PolicyController`: what every learned policy shares (observation width, batch
+  bookkeeping, ``dt`` and thrust limits from ``policy.json``); the torch actor's controller,
+  :class:`uuvrl.learning.policy.TorchPolicy`, builds on it.
 
-Both are stateless (``reset`` only records N) and return actions in [-1, 1]: the ONNX graph
-outputs thrust in newtons, which is divided back by the limits from ``policy.json``.
+``policy.json`` is read by :func:`uuvrl.policy_file.read_policy_file` only. Policies are
+stateless (``reset`` only records N) and return actions in [-1, 1]: the ONNX graph outputs
+thrust in newtons, which is divided back by the limits from ``policy.json``.
 """
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -20,32 +20,21 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from uuvrl.policy_file import PolicyFile, read_policy_file
+
 FloatArray = NDArray[np.float64]
 
 
-def read_policy_json(path: str | Path) -> dict[str, Any]:
-    """``policy.json`` as a dict (a folder means the file inside it); errors name the file."""
-    p = Path(path)
-    if p.is_dir():
-        p = p / "policy.json"
-    if not p.exists():
-        raise FileNotFoundError(f"no policy.json at {p}")
-    meta: dict[str, Any] = json.loads(p.read_text(encoding="utf-8"))
-    for key in ("observation", "action", "dt_s"):
-        if key not in meta:
-            raise ValueError(f"{p}: policy.json lacks {key!r}")
-    return meta
+class PolicyController:
+    """Shared checks of a learned policy: obs width, batch bookkeeping, dt and limits from
+    ``policy.json`` (a :class:`~uuvrl.policy_file.PolicyFile`, or its dict, validated)."""
 
-
-class _PolicyBase:
-    """Shared checks: obs width, batch bookkeeping, dt and limits from policy.json."""
-
-    def __init__(self, meta: Mapping[str, Any]) -> None:
-        self.meta = dict(meta)
-        self.dt = float(meta["dt_s"])
-        self.observation_names: list[str] = list(meta["observation"]["names"])
-        self.thruster_names: list[str] = list(meta["action"]["names"])
-        self.thrust_limit_n = np.asarray(meta["action"]["thrust_limit_n"], dtype=np.float64)
+    def __init__(self, policy: PolicyFile | Mapping[str, Any]) -> None:
+        self.policy_file = policy if isinstance(policy, PolicyFile) else PolicyFile.from_dict(policy)
+        self.dt = self.policy_file.dt_s
+        self.observation_names: list[str] = list(self.policy_file.observation_names)
+        self.thruster_names: list[str] = list(self.policy_file.thruster_names)
+        self.thrust_limit_n = np.asarray(self.policy_file.thrust_limit_n, dtype=np.float64)
         self.n_envs = 1
 
     @property
@@ -69,43 +58,11 @@ class _PolicyBase:
         return x
 
 
-class TorchPolicy(_PolicyBase):
-    """The torch actor as a Controller: ``act(obs (N, d), info) -> (N, n_thr)`` in [-1, 1]."""
-
-    def __init__(self, actor: Any, meta: Mapping[str, Any]) -> None:
-        super().__init__(meta)
-        if actor.obs_dim != self.obs_dim or actor.act_dim != len(self.thruster_names):
-            raise ValueError(
-                f"actor is ({actor.obs_dim} -> {actor.act_dim}), policy.json says "
-                f"({self.obs_dim} -> {len(self.thruster_names)})"
-            )
-        self.actor = actor.eval()
-
-    @classmethod
-    def from_run(cls, run_dir: str | Path) -> TorchPolicy:
-        """Load ``actor.safetensors`` and ``policy.json`` from a run folder."""
-        from uuvrl.learning.export import load_actor
-
-        run = Path(run_dir)
-        path = run / "actor.safetensors"
-        if not path.exists():
-            raise FileNotFoundError(f"no actor.safetensors in {run}")
-        return cls(load_actor(path), read_policy_json(run))
-
-    def act(self, obs: FloatArray, info: Mapping[str, Any] | None = None) -> FloatArray:
-        import torch
-
-        x = self._check_obs(obs)
-        with torch.no_grad():
-            a = self.actor(torch.from_numpy(x)).numpy()
-        return a.astype(np.float64)
-
-
-class OnnxPolicy(_PolicyBase):
+class OnnxPolicy(PolicyController):
     """``actor.onnx`` under onnxruntime as a Controller (actions in [-1, 1]; no torch needed)."""
 
-    def __init__(self, onnx_path: str | Path, meta: Mapping[str, Any]) -> None:
-        super().__init__(meta)
+    def __init__(self, onnx_path: str | Path, policy: PolicyFile | Mapping[str, Any]) -> None:
+        super().__init__(policy)
         import onnxruntime as ort
 
         opts = ort.SessionOptions()
@@ -122,12 +79,14 @@ class OnnxPolicy(_PolicyBase):
 
     @classmethod
     def from_run(cls, run_dir: str | Path) -> OnnxPolicy:
-        """Load ``actor.onnx`` and ``policy.json`` from a run (or deployment) folder."""
+        """Load ``actor.onnx`` (the file ``policy.json`` names) and ``policy.json`` from a run (or
+        deployment) folder."""
         run = Path(run_dir)
-        path = run / "actor.onnx"
+        policy = read_policy_file(run)
+        path = run / policy.onnx_file
         if not path.exists():
-            raise FileNotFoundError(f"no actor.onnx in {run}")
-        return cls(path, read_policy_json(run))
+            raise FileNotFoundError(f"no {policy.onnx_file} in {run}")
+        return cls(path, policy)
 
     def thrust_n(self, obs: FloatArray) -> FloatArray:
         """The graph's own output: thrust (N, n_thr) in newtons."""

@@ -14,22 +14,26 @@ machinery, not the paper.
 
 from __future__ import annotations
 
-import dataclasses
 import sys
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from uuvrl.experiments.campaign_file import (
+    ALGO_LABELS,
+    ALGORITHMS,
+    CAMPAIGN_FILE,
+    LONGEST_FIRST,
+    TASK_SCENARIOS,
+    CampaignSettings,
+    algorithm_label,
+    campaign_record,
+    settings_of,
+    training_order,
+)
 from uuvrl.experiments.sweep import RunSpec, baseline_spec, run_id_for, run_sweep, write_json
-from uuvrl.tasks.ids import TASK_SPECS, task_spec
+from uuvrl.tasks.ids import task_spec
 
-ALGORITHMS = ("il-td3", "td3", "ddpg")
-LONGEST_FIRST = ("td3", "ddpg", "il-td3")
-"""Training order: IL-TD3's imitation phase is cheap, so two workers end together this way."""
-ALGO_LABELS = {"il-td3": "IL-TD3", "td3": "TD3", "ddpg": "DDPG"}
-TASK_SCENARIOS: dict[str, tuple[str, ...]] = {t.key: t.paper_scenarios for t in TASK_SPECS}
-CAMPAIGN_FILE = "campaign.json"
 QUICK_OVERRIDES: dict[str, Any] = {
     "env.max_steps": 40, "train.episodes": 12, "algo.actor_hidden": [32, 32],
     "algo.critic_hidden": [32, 32], "algo.batch_size": 32, "algo.bc_batch_size": 32,
@@ -49,55 +53,6 @@ def paper_config_dir() -> Path:
     return root
 
 
-@dataclass(frozen=True)
-class CampaignSettings:
-    """What ``uuvrl reproduce`` runs."""
-
-    seeds: int = 5
-    """Training seeds per (task, algorithm): ``train.seed`` 0..seeds-1."""
-    tasks: tuple[str, ...] = ("task1", "task2")
-    algorithms: tuple[str, ...] = ALGORITHMS
-    quick: bool = False
-    """Minutes-long version (:data:`QUICK_OVERRIDES`)."""
-    episodes: int | None = None
-    """Override ``train.episodes`` (None: the presets' 400 / 200, or 12 with ``quick``)."""
-    eval_episodes: int = 1
-    """Evaluation episodes per scenario (the paper's scenarios are deterministic: 1)."""
-    overrides: tuple[tuple[str, Any], ...] = ()
-    """Further dotted config overrides for every training run."""
-    batch_seeds: bool = True
-    """Train each (task, algorithm)'s seeds together as one seed batch (``train.n_seeds``) in one
-    process (local backend): about twice the seed-steps per second of one run per seed, but a
-    batch keeps no checkpoints (an interrupted batch starts again). Each seed keeps its own run
-    folder and result either way."""
-
-    def __post_init__(self) -> None:
-        if self.seeds < 1:
-            raise ValueError(f"--seeds must be >= 1, got {self.seeds}")
-        bad = [t for t in self.tasks if t not in TASK_SCENARIOS]
-        if bad or not self.tasks:
-            raise ValueError(f"--tasks {bad or list(self.tasks)}: allowed are {list(TASK_SCENARIOS)}")
-        bad = [a for a in self.algorithms if a not in ALGORITHMS]
-        if bad or not self.algorithms:
-            raise ValueError(f"algorithms {bad}: allowed are {list(ALGORITHMS)}")
-        if self.episodes is not None and self.episodes < 1:
-            raise ValueError(f"--episodes must be >= 1, got {self.episodes}")
-
-    def to_dict(self) -> dict[str, Any]:
-        d = dataclasses.asdict(self)
-        d["tasks"], d["algorithms"] = list(self.tasks), list(self.algorithms)
-        d["overrides"] = [list(kv) for kv in self.overrides]
-        return d
-
-    @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> CampaignSettings:
-        kw = dict(data)
-        kw["tasks"] = tuple(kw.get("tasks", ()))
-        kw["algorithms"] = tuple(kw.get("algorithms", ALGORITHMS))
-        kw["overrides"] = tuple((str(k), v) for k, v in kw.get("overrides", ()))
-        return cls(**kw)
-
-
 def campaign_specs(settings: CampaignSettings) -> list[RunSpec]:
     """Every run of the campaign (see the module docstring), training runs first."""
     root = paper_config_dir()
@@ -109,7 +64,7 @@ def campaign_specs(settings: CampaignSettings) -> list[RunSpec]:
         fixed["train.episodes"] = settings.episodes
     specs: list[RunSpec] = []
     for task in settings.tasks:
-        for algo in sorted(settings.algorithms, key=LONGEST_FIRST.index):
+        for algo in training_order(settings.algorithms):
             base = root / f"{task}-{algo}.yaml"
             for seed in range(settings.seeds):
                 params = (("task", task), ("algorithm", algo), ("seed", seed))
@@ -117,7 +72,7 @@ def campaign_specs(settings: CampaignSettings) -> list[RunSpec]:
                     run_id=run_id_for(params[1:], prefix=task), kind="train", base=str(base),
                     overrides=(*fixed.items(), ("train.seed", seed)),
                     scenarios=TASK_SCENARIOS[task], eval_episodes=settings.eval_episodes,
-                    task=task, params=params, label=ALGO_LABELS[algo],
+                    task=task, params=params, label=algorithm_label(algo),
                     batch=f"{task}-{algo}" if settings.batch_seeds else "")
                 spec.config()  # validate now: a bad --set fails before anything runs
                 specs.append(spec)
@@ -130,30 +85,25 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, workers: int |
                  backend: str = "local", address: str | None = None,
                  command: str | None = None, stream: Any = None) -> dict[str, Any]:
     """Run (or resume) the campaign into ``out_dir`` and render ``REPORT.md``; returns the summary."""
-    from uuvrl.experiments.report import render_campaign_report
+    from uuvrl.experiments.report import render_campaign_report  # the report is not needed to plan
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     specs = campaign_specs(settings)
     cmd = command or " ".join(["uuvrl", *sys.argv[1:]])
-    write_json(out / CAMPAIGN_FILE, {"settings": settings.to_dict(), "command": cmd})
+    write_json(out / CAMPAIGN_FILE, campaign_record(settings, cmd))
     _, summary = run_sweep(specs, out, backend, workers, address,
                            meta={"command": cmd, "campaign": settings.to_dict()}, stream=stream)
     render_campaign_report(out)
     return summary
 
 
-def settings_of(out_dir: str | Path) -> tuple[CampaignSettings, str]:
-    """The settings and command stored in a campaign folder."""
-    from uuvrl.experiments.sweep import read_json
-
-    path = Path(out_dir) / CAMPAIGN_FILE
-    if not path.exists():
-        raise FileNotFoundError(f"{out_dir} holds no {CAMPAIGN_FILE}: not a uuvrl reproduce folder")
-    data = read_json(path)
-    return CampaignSettings.from_dict(data["settings"]), str(data.get("command", ""))
-
-
 def tasks_arg(values: Sequence[str]) -> tuple[str, ...]:
     """``--tasks task1 task2`` or ``--tasks 1 2`` -> ("task1", "task2")."""
     return tuple(task_spec(v).key for v in values)
+
+
+__all__ = [
+    "ALGORITHMS", "ALGO_LABELS", "CAMPAIGN_FILE", "LONGEST_FIRST", "QUICK_OVERRIDES", "TASK_SCENARIOS",
+    "CampaignSettings", "campaign_specs", "paper_config_dir", "run_campaign", "settings_of", "tasks_arg",
+]

@@ -1,9 +1,14 @@
 """Evaluate any controller (PID, a run folder, an ONNX file) on a scenario: metrics, series, plots.
 
 One path for every controller: the scenario gives the env (``Scenario.env_id`` and
-``env_kwargs``), the controller spec gives a :class:`~uuvrl.controllers.Controller`, and
-:func:`run_episode` records each episode. A learned policy brings its own observation set and
-control period (``policy.json``); they must fit the scenario's task, or the error says why.
+``env_kwargs``), :func:`load_controller` gives a :class:`~uuvrl.controllers.Controller`, and
+:func:`~uuvrl.rollout.run_episode` records each episode. A learned policy brings its own
+observation set and control period (``policy.json``); they must fit the scenario's task, or the
+error says why.
+
+:func:`load_controller` is the one loader of ``--controller`` specs: ``uuvrl evaluate``, sweeps,
+campaigns and ``uuvrl deploy`` (:func:`uuvrl.hardware.deploy.deploy_controller`) all use it, so a
+``policy.json`` means the same observation layout, thrusters and control period everywhere.
 """
 
 from __future__ import annotations
@@ -12,17 +17,24 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import gymnasium as gym
 import numpy as np
 
 import uuvrl  # noqa: F401  (registers the env ids)
 from uuvrl.controllers.base import Controller
-from uuvrl.experiments.episode import EpisodeRecord, run_episode
 from uuvrl.experiments.metrics import episode_metrics
 from uuvrl.experiments.scenarios import Scenario
-from uuvrl.tasks.ids import env_task
+from uuvrl.experiments.stats import reduction
+from uuvrl.policy_file import PolicyFile, read_policy_file
+from uuvrl.rollout import EpisodeRecord, run_episode
+from uuvrl.tasks import get_task
+from uuvrl.tasks.ids import env_task, task_spec
+
+Backend = Literal["auto", "onnx"]
+"""How a run folder's policy runs: ``auto`` (the torch actor where torch is installed and the
+folder has ``actor.safetensors``, else ONNX) or ``onnx`` (onnxruntime only, as on a vehicle)."""
 
 
 @dataclass(frozen=True)
@@ -33,14 +45,31 @@ class LoadedController:
     """None for ``pid``: it is built for the env (it needs the env's vehicle and layout)."""
     label: str
     env_options: Mapping[str, Any]
-    """Env options the controller depends on (observation set, control period)."""
+    """Env options the controller depends on: ``task``, ``observation`` (the observation set)
+    and ``dt`` (s); empty for ``pid``."""
     source: str
+    policy: PolicyFile | None = None
+    """The policy's ``policy.json`` (None for ``pid``)."""
+
+    @property
+    def task(self) -> str | None:
+        """The task the controller was made for (None: any, the PID)."""
+        return self.env_options.get("task")
+
+    @property
+    def observation(self) -> str | None:
+        """The observation set the controller reads (None: it reads ``info``, the PID)."""
+        return self.env_options.get("observation")
 
 
-def load_controller(spec: str | Path) -> LoadedController:
+def load_controller(spec: str | Path, backend: Backend = "auto") -> LoadedController:
     """``pid``, a training run folder (``actor.safetensors``/``actor.onnx`` + ``policy.json``) or an
-    ``.onnx`` file with its ``policy.json`` beside it."""
-    from uuvrl.controllers.policy import OnnxPolicy, read_policy_json
+    ``.onnx`` file with its ``policy.json`` beside it.
+
+    The observation layout is decided here, once: the set ``policy.json`` names
+    (:attr:`~uuvrl.policy_file.PolicyFile.observation_set`, else the task's default), checked
+    against the file's observation names."""
+    from uuvrl.controllers.policy import OnnxPolicy
 
     text = str(spec)
     if text == "pid":
@@ -49,35 +78,76 @@ def load_controller(spec: str | Path) -> LoadedController:
     if path.suffix == ".onnx":
         if not path.exists():
             raise FileNotFoundError(f"--controller {text}: no such file")
-        meta = read_policy_json(path.parent)
-        ctrl: Controller = OnnxPolicy(path, meta)
+        policy = read_policy_file(path.parent)
+        ctrl: Controller = OnnxPolicy(path, policy)
     elif path.is_dir():
-        meta = read_policy_json(path)
-        ctrl = _run_policy(path)
+        policy = read_policy_file(path)
+        ctrl = _run_policy(path, policy, backend)
     else:
         raise ValueError(f"--controller {text!r}: give 'pid', a run folder or an .onnx file")
-    opts = dict(meta.get("env_options", {}))
-    env_options = {k: opts[k] for k in ("observation",) if opts.get(k) is not None}
-    env_options["dt"] = float(meta["dt_s"])
-    label = str(meta.get("algorithm", "policy")).upper()
-    task: str | None
+    task = policy_task(policy)
+    observation = policy_observation(policy, task)
+    env_options = {"task": task, "observation": observation, "dt": policy.dt_s}
+    return LoadedController(ctrl, policy.algorithm.upper(), env_options, str(path), policy)
+
+
+def policy_task(policy: PolicyFile) -> str:
+    """The task name a policy was trained on: from its env id where that is a uuvrl env (the id
+    fixes the task), else its ``task`` field (any spelling of a known task, or as written)."""
     try:
-        task = env_task(str(meta.get("env_id")))[0].name
+        return env_task(policy.env_id)[0].name
     except ValueError:
-        task = meta.get("task")
-    return LoadedController(ctrl, label, {"task": task, **env_options}, str(path))
+        pass
+    try:
+        return task_spec(policy.task).name
+    except ValueError:
+        return policy.task
 
 
-def _run_policy(run: Path) -> Controller:
-    from uuvrl.controllers.policy import OnnxPolicy, TorchPolicy
+def policy_observation(policy: PolicyFile, task: str) -> str:
+    """The observation set of ``policy`` on ``task`` (the file's, else the task's default);
+    raises if the task has no such set or its entries differ from the file's names."""
+    try:
+        t = get_task(task)
+    except (KeyError, ValueError):
+        if policy.observation_set is None:
+            raise ValueError(f"policy.json names no observation_set and task {task!r} is not known"
+                             ) from None
+        return policy.observation_set
+    observation = policy.resolved_observation_set(t.default_observation)
+    names = t.check_observation(observation)
+    if tuple(names) != tuple(policy.observation_names):
+        raise ValueError(
+            f"policy.json: observation set {observation!r} of task {task!r} is {list(names)}, "
+            f"but the file's observation names are {list(policy.observation_names)}"
+        )
+    return observation
 
+
+def _run_policy(run: Path, policy: PolicyFile, backend: Backend) -> Controller:
+    from uuvrl.controllers.policy import OnnxPolicy
+
+    if backend == "onnx":
+        return OnnxPolicy(_onnx_file(run, policy), policy)
+    if backend != "auto":
+        raise ValueError(f"backend {backend!r}: choose 'auto' or 'onnx'")
     try:
         import torch  # noqa: F401
     except ImportError:
-        return OnnxPolicy.from_run(run)
+        return OnnxPolicy(_onnx_file(run, policy), policy)
     if (run / "actor.safetensors").exists():
-        return TorchPolicy.from_run(run)
-    return OnnxPolicy.from_run(run)
+        from uuvrl.learning.export import load_actor
+        from uuvrl.learning.policy import TorchPolicy
+
+        return TorchPolicy(load_actor(run / "actor.safetensors"), policy)
+    return OnnxPolicy(_onnx_file(run, policy), policy)
+
+
+def _onnx_file(run: Path, policy: PolicyFile) -> Path:
+    path = run / policy.onnx_file
+    if not path.exists():
+        raise FileNotFoundError(f"no {policy.onnx_file} in {run}")
+    return path
 
 
 def _env_for(loaded: LoadedController, scenario: Scenario) -> Any:
@@ -159,7 +229,7 @@ def comparison_table(results: Mapping[str, Mapping[str, Any]]) -> str:
                 red = ""
                 if pid is not None and label != "PID":
                     base = pid["mean"]["channels"][ch]["mae_window"]
-                    red = f"{1 - v['mae_window'] / base:+.0%}" if base > 0 else ""
+                    red = f"{reduction(v['mae_window'], base):+.0%}" if base > 0 else ""
                 st = "never" if v["settling_time_s"] is None else f"{v['settling_time_s']:.1f}"
                 lines.append(f"| {sc} | {label} | {ch} | {v['mae_window']:.3f} | {red} | {st} | "
                              f"{v['overshoot']:.3f} | {m['mean']['thruster_usage_n']:.1f} |")

@@ -18,7 +18,8 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from uuvrl.experiments.episode import EpisodeRecord
+from uuvrl.experiments.metrics import thruster_usage
+from uuvrl.rollout import EpisodeRecord
 
 _UNITS = {"z": "m", "phi": "rad", "theta": "rad", "psi": "rad"}
 _TITLES = {"z": "depth z", "phi": "roll φ", "theta": "pitch θ", "psi": "yaw ψ"}
@@ -56,7 +57,7 @@ def _thrust_panel(ax, rec: EpisodeRecord) -> None:  # type: ignore[no-untyped-de
             ax.step(t, rec.thrust_applied_n[:, j], where="post", lw=1.0, label=name)
     ax.set_ylabel("thrust [N]")
     ax.set_title(f"{rec.label}: applied thrust (mean Σ|F| = "
-                 f"{np.mean(np.abs(rec.thrust_applied_n).sum(axis=1)):.0f} N)", fontsize=10)
+                 f"{thruster_usage(rec.thrust_applied_n):.0f} N)", fontsize=10)
     ax.legend(loc="upper right", ncol=min(4, len(rec.thruster_names)), fontsize=8)
     ax.grid(alpha=0.3)
 

@@ -29,7 +29,14 @@ from typing import Any
 
 import numpy as np
 
-from uuvrl.experiments.episode import EpisodeRecord
+from uuvrl.experiments.campaign_file import (
+    ALGORITHMS,
+    CAMPAIGN_FILE,
+    TASK_SCENARIOS,
+    algorithm_label,
+    settings_of,
+)
+from uuvrl.experiments.metrics import CLAIM_BANDS, channel_settling_time
 from uuvrl.experiments.stats import (
     Interval,
     block_means,
@@ -49,10 +56,8 @@ from uuvrl.experiments.sweep import (
     write_rows_csv,
 )
 from uuvrl.io import atomic_write_text
+from uuvrl.rollout import EpisodeRecord
 
-SETTLING_BAND = {"z": 0.15, "phi": 0.05, "theta": 0.05}
-"""Bands of the claims' settling times: 0.15 m (3 % of the 4.8 m test step; the wider of the two
-bands docs/pid.md reports, since the PID keeps a ~0.1 m limit cycle), 0.05 rad."""
 NO_OVERSHOOT_M = 0.05
 """An overshoot below this (m) counts as "no overshoot"."""
 TRACKING_M = 0.2
@@ -250,30 +255,21 @@ def _usage(m: Mapping[str, Any]) -> float:
 
 
 def _scenarios_of(data: CampaignData, task: str) -> list[str]:
-    from uuvrl.experiments.campaign import TASK_SCENARIOS
-
     return list(TASK_SCENARIOS[task])
 
 
 def _algos(data: CampaignData, task: str) -> list[str]:
-    from uuvrl.experiments.campaign import ALGORITHMS
-
     return [a for a in ALGORITHMS if a in data.train.get(task, {})]
 
 
 def _label(algo: str) -> str:
-    from uuvrl.experiments.campaign import ALGO_LABELS
-
-    return ALGO_LABELS.get(algo, algo.upper())
+    return algorithm_label(algo)
 
 
 def settling_from_series(path: Path, channel: str, band: float) -> float | None:
-    """Settling time (s) of ``channel`` in a stored episode with ``band`` (m or rad)."""
-    from uuvrl.experiments.metrics import settling_time
-
-    rec = record_from_timeseries(path)
-    j = rec.reference_names.index(channel)
-    return settling_time(rec.t, rec.errors()[:, j], band)
+    """Settling time (s) of ``channel`` in a stored episode with ``band`` (m or rad), by
+    :func:`uuvrl.experiments.metrics.channel_settling_time`."""
+    return channel_settling_time(record_from_timeseries(path), channel, band)
 
 
 # ---- tables ----------------------------------------------------------------------------------
@@ -358,7 +354,8 @@ def usage_table(data: CampaignData, task: str) -> tuple[list[str], list[dict[str
 
 
 def settling_table(data: CampaignData, task: str) -> tuple[list[str], list[dict[str, Any]]]:
-    """Settling time (bands :data:`SETTLING_BAND`) and overshoot per scenario and channel."""
+    """Settling time (bands :data:`uuvrl.experiments.metrics.CLAIM_BANDS`) and overshoot per
+    scenario and channel."""
     algos = _algos(data, task)
     lines = ["| scenario | channel | PID settling / overshoot | "
              + " | ".join(f"{_label(a)} settling (settled/seeds) / overshoot" for a in algos) + " |",
@@ -366,7 +363,7 @@ def settling_table(data: CampaignData, task: str) -> tuple[list[str], list[dict[
     raw = []
     for sc in _scenarios_of(data, task):
         for ch in _channels(data, task, sc):
-            band = SETTLING_BAND[ch]
+            band = CLAIM_BANDS[ch]
             pid_r = data.pid.get(task)
             pid_ts = settling_from_series(data.timeseries(pid_r, sc), ch, band) if pid_r else None
             pid_os = data.pid_metric(task, sc, _overshoot(ch))
@@ -479,9 +476,9 @@ def paper_claims(data: CampaignData, window: int) -> list[Claim]:
     if "task1" in data.train and il in data.train["task1"]:
         rs = data.train["task1"][il]
         pid_r = data.pid.get("task1")
-        ts = [settling_from_series(data.timeseries(r, "task1-normal"), "z", SETTLING_BAND["z"]) for r in rs]
+        ts = [settling_from_series(data.timeseries(r, "task1-normal"), "z", CLAIM_BANDS["z"]) for r in rs]
         got = [t for t in ts if t is not None]
-        pid_ts = (settling_from_series(data.timeseries(pid_r, "task1-normal"), "z", SETTLING_BAND["z"])
+        pid_ts = (settling_from_series(data.timeseries(pid_r, "task1-normal"), "z", CLAIM_BANDS["z"])
                   if pid_r else None)
         iv = t_interval(got)
         ok = bool(got) and len(got) == len(ts) and iv.mean <= 15
@@ -491,7 +488,7 @@ def paper_claims(data: CampaignData, window: int) -> list[Claim]:
         out.append(Claim("IL-TD3 settles depth faster than PID (task 1, normal)",
                          "12 s vs 25 s", f"{iv.fmt(3, unit='s') if got else 'never'} "
                          f"({len(got)}/{len(ts)} seeds settle) vs PID {_fmt_s(pid_ts)}",
-                         _verdict(ok, partly), f"settling band {SETTLING_BAND['z']} m, mean <= 15 s", why))
+                         _verdict(ok, partly), f"settling band {CLAIM_BANDS['z']} m, mean <= 15 s", why))
         pid_os = data.pid_metric("task1", "task1-normal", _overshoot("z"))
         out.append(Claim("PID depth overshoot (task 1, normal)", "0.3 m", f"{pid_os:.3g} m",
                          _verdict(abs(pid_os - 0.3) <= 0.1, abs(pid_os - 0.3) <= 0.3), "±0.1 m tolerance",
@@ -599,7 +596,6 @@ def _response_figures(data: CampaignData, task: str) -> list[str]:
 
 def render_campaign_report(out_dir: str | Path) -> Path:
     """Figures, tables, ``claims.json``, ``tables.json`` and ``REPORT.md`` of a reproduce folder."""
-    from uuvrl.experiments.campaign import settings_of
     from uuvrl.experiments.plotting import plot_training
 
     out = Path(out_dir)
@@ -671,7 +667,7 @@ def render_campaign_report(out_dir: str | Path) -> Path:
         u_lines, u_raw = usage_table(data, task)
         lines += ["### Thruster usage (mean Σ|F| per step)", "", *u_lines, ""]
         s_lines, s_raw = settling_table(data, task)
-        lines += [f"### Settling time (bands {SETTLING_BAND['z']} m, {SETTLING_BAND['phi']} rad) and "
+        lines += [f"### Settling time (bands {CLAIM_BANDS['z']} m, {CLAIM_BANDS['phi']} rad) and "
                   "overshoot", "", *s_lines, ""]
         c_lines, c_raw = convergence_table(data, task, window)
         lines += ["### Convergence speed", "", *c_lines, ""]
@@ -736,8 +732,6 @@ def export_campaign(out_dir: str | Path, dest: str | Path, policies: Sequence[st
 
 def render_report(out_dir: str | Path) -> Path:
     """A reproduce folder's campaign report, or any sweep folder's report."""
-    from uuvrl.experiments.campaign import CAMPAIGN_FILE
-
     out = Path(out_dir)
     if not (out / RUNS_DIR).is_dir() and not (out / CAMPAIGN_FILE).exists():
         raise FileNotFoundError(f"{out} is not a sweep or reproduce folder (no {RUNS_DIR}/ inside)")

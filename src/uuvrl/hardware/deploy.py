@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from uuvrl.envs import action_to_thrust, actuated_thrusters
+from uuvrl.experiments.evaluation import load_controller
 from uuvrl.hardware.mavlink_link import Clock, MavLink, mavlink, wait_for
 from uuvrl.hardware.safety import NEUTRAL_US, SafetyLayer, SafetyLimits
 from uuvrl.hardware.sitl import MODE_MANUAL, N_MOTORS, SERVO_FUNCTION_RCIN1
@@ -131,48 +132,32 @@ class ControllerAdapter:
         return out
 
 
-def load_controller(spec: str, vehicle: Vehicle, task: str, dt: float,
-                    pid_reading: str = "newton") -> ControllerAdapter:
-    """``pid`` (the paper's task PID at period ``dt``, s), ``FILE.onnx`` (with ``policy.json``
+def deploy_controller(spec: str, vehicle: Vehicle, task: str, dt: float,
+                      pid_reading: str = "newton") -> ControllerAdapter:
+    """The ``uuvrl deploy --controller`` spec as a :class:`ControllerAdapter` for ``vehicle``:
+    ``pid`` (the paper's task PID at period ``dt``, s), ``FILE.onnx`` (with ``policy.json``
     beside it) or a run folder (``actor.onnx`` + ``policy.json``; onnxruntime, no torch).
+
+    Policies are loaded by :func:`uuvrl.experiments.evaluation.load_controller` (the one loader,
+    which also decides the observation set); this adds the vehicle's thruster map.
 
     The PID defaults to the ``newton`` reading here: on the BlueROV2 Heavy the ``normalized``
     reading (task 1's default on ODIN) limit-cycles in roll and pitch at 10-20 Hz
     (``docs/deploy.md``)."""
-    if spec == "pid":
+    loaded = load_controller(spec, backend="onnx")
+    if loaded.controller is None or loaded.policy is None:
         from uuvrl.controllers.pid import PIDController
 
         act = actuated_thrusters(vehicle)
         pid = PIDController.paper(task, vehicle, dt, reading=pid_reading,  # type: ignore[arg-type]
                                   action_thrusters=act.tolist())
         return ControllerAdapter(pid, act, vehicle.thrust_limit_n[act], vehicle.n_thrusters, None, "pid")
-    from uuvrl.controllers.policy import OnnxPolicy, read_policy_json
-
-    path = Path(spec)
-    if path.suffix == ".onnx":
-        meta = read_policy_json(path.parent)
-        policy = OnnxPolicy(path, meta)
-    elif path.is_dir():
-        policy = OnnxPolicy.from_run(path)
-        meta = policy.meta
-    else:
-        raise FileNotFoundError(
-            f"--controller {spec!r} is not 'pid', an existing .onnx file or a run folder"
-        )
-    if meta.get("task", task) != task:
-        raise ValueError(f"policy {spec} was trained for task {meta['task']!r}, not {task!r}")
-    if "actuated_thrusters" in meta:
-        thrusters = [int(i) - 1 for i in meta["actuated_thrusters"]]
-    else:
-        names = list(meta["action"]["names"])
-        missing = [n for n in names if n not in vehicle.thruster_names]
-        if missing:
-            raise ValueError(f"policy thrusters {missing} are not thrusters of {vehicle.name!r} "
-                             f"({list(vehicle.thruster_names)})")
-        thrusters = [vehicle.thruster_names.index(n) for n in names]
-    observation = meta.get("observation_set") or (meta.get("env_options") or {}).get("observation")
-    return ControllerAdapter(policy, thrusters, policy.thrust_limit_n, vehicle.n_thrusters,
-                             observation, path.name)
+    if loaded.task != task:
+        raise ValueError(f"policy {spec} was trained for task {loaded.task!r}, not {task!r}")
+    policy = loaded.policy
+    thrusters = policy.thruster_indices(vehicle.thruster_names)
+    return ControllerAdapter(loaded.controller, thrusters, policy.thrust_limit_n, vehicle.n_thrusters,
+                             loaded.observation, Path(spec).name)
 
 
 @dataclass(frozen=True)
@@ -542,5 +527,5 @@ __all__ = [
     "DeployError",
     "DeployResult",
     "Deployment",
-    "load_controller",
+    "deploy_controller",
 ]

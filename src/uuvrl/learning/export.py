@@ -6,7 +6,9 @@
   float32, output ``thrust_n`` (B, n_thr) = tanh(MLP(obs)) * limit. The graph is written
   directly with ``onnx.helper`` (Gemm/Relu/Tanh/Mul), so it needs no torch exporter.
 - ``policy.json``: what a user of the policy needs besides the weights: observation names and
-  layout, thruster names and limits, dt, task and env options (:func:`policy_metadata`).
+  layout, thruster names and limits, dt, task and env options. The file belongs to
+  :mod:`uuvrl.policy_file`; :func:`policy_metadata` and :func:`write_policy_json` are the
+  trainer's entry points to it.
 """
 
 from __future__ import annotations
@@ -22,10 +24,11 @@ from safetensors import safe_open
 from safetensors.torch import save_file
 from torch import nn
 
-from uuvrl.io import write_json
 from uuvrl.learning.networks import Actor
+from uuvrl.policy_file import POLICY_FORMAT, PolicyFile
 
-POLICY_FORMAT = "uuvrl-policy-1"
+__all__ = ["POLICY_FORMAT", "actor_onnx_model", "export_onnx", "load_actor", "policy_metadata",
+           "save_actor", "torch_thrust", "write_policy_json"]
 
 
 def _linears(actor: Actor) -> list[nn.Linear]:
@@ -105,26 +108,24 @@ def policy_metadata(
     thrust_limit_n: Sequence[float], dt: float, task: str, env_id: str,
     env_options: Mapping[str, Any], algorithm: str, extra: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """The ``policy.json`` record of a trained actor."""
-    return {
-        "format": POLICY_FORMAT,
-        "algorithm": algorithm,
-        "task": task,
-        "env_id": env_id,
-        "env_options": dict(env_options),
-        "dt_s": float(dt),
-        "observation": {"names": list(observation_names), "shape": [len(observation_names)],
-                        "dtype": "float32"},
-        "action": {"names": list(thruster_names), "range": [-1.0, 1.0],
-                   "thrust_limit_n": [float(v) for v in thrust_limit_n],
-                   "mapping": "thrust_n = action * thrust_limit_n"},
-        "onnx": {"file": "actor.onnx", "input": "obs", "output": "thrust_n"},
-        **(dict(extra) if extra else {}),
-    }
+    """The ``policy.json`` record of a trained actor, as a JSON-ready dict (validated by
+    :class:`~uuvrl.policy_file.PolicyFile`). ``extra`` holds the optional fields
+    (``observation_set``, ``vehicle``, ``actuated_thrusters``, ``episodes``, ``env_steps``,
+    ``seed``) and any further keys."""
+    known = {"observation_set", "vehicle", "actuated_thrusters", "episodes", "env_steps", "seed"}
+    more = dict(extra or {})
+    fields = {k: more.pop(k) for k in list(more) if k in known}
+    policy = PolicyFile(
+        observation_names=tuple(observation_names), thruster_names=tuple(thruster_names),
+        thrust_limit_n=tuple(float(v) for v in thrust_limit_n), dt_s=float(dt), task=task,
+        env_id=env_id, env_options=dict(env_options), algorithm=algorithm, extra=more, **fields,
+    )
+    return policy.to_dict()
 
 
 def write_policy_json(meta: Mapping[str, Any], path: str | Path) -> None:
-    write_json(path, dict(meta))
+    """Validate ``meta`` (a :func:`policy_metadata` dict) and write it to ``path`` atomically."""
+    PolicyFile.from_dict(meta, source=path).write(path)
 
 
 def torch_thrust(actor: Actor, obs: np.ndarray, thrust_limit_n: Sequence[float]) -> np.ndarray:
