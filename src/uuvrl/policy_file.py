@@ -144,7 +144,7 @@ class PolicyFile:
 
     # -- dict and file -----------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
-        """The JSON object (key order as written since format 1; None fields are left out)."""
+        """The JSON object, keys in the order of format 1; fields that are None are left out."""
         out: dict[str, Any] = {
             "format": self.format,
             "algorithm": self.algorithm,

@@ -85,7 +85,7 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, workers: int |
                  backend: str = "local", address: str | None = None,
                  command: str | None = None, stream: Any = None) -> dict[str, Any]:
     """Run (or resume) the campaign into ``out_dir`` and render ``REPORT.md``; returns the summary."""
-    from uuvrl.experiments.report import render_campaign_report  # the report is not needed to plan
+    from uuvrl.experiments.report import render_campaign_report  # planning a campaign needs no report
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -1,4 +1,4 @@
-"""The episode runner under its earlier name: :mod:`uuvrl.rollout` owns it (import from there)."""
+"""Re-exports the episode runner; :mod:`uuvrl.rollout` owns it (import from there)."""
 
 from __future__ import annotations
 

@@ -2,8 +2,9 @@
 
 This module is the one definition of each metric: evaluation, ``uuvrl pid``, the reports and the
 plots compute them through these functions (a report may choose its own settling band, never its
-own formula). Everything works on the tracking error ``e(t) = reference(t) - state(t)`` of each referenced
-channel (task 1: z, phi, theta; task 2: z), sampled at the record's times ``t`` (T+1,), s.
+own formula). Everything works on the tracking error ``e(t) = reference(t) - state(t)`` of each
+referenced channel (task 1: z, phi, theta; task 2: z), sampled at the record's times ``t``
+(T+1,), s.
 
 - ``mae``: mean |e| over a window ``[t0, t1]`` (inclusive, s); default windows: the whole
   episode (``"episode"``), and each channel's own ``"after_settling"`` window from its settling
