@@ -17,8 +17,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="task1 and/or task2 (default both)")
     from uuvrl.experiments.campaign import ALGORITHMS
 
-    p.add_argument("--algorithms", nargs="+", default=list(ALGORITHMS), choices=ALGORITHMS,
-                   metavar="ALGO", help=f"{', '.join(ALGORITHMS)} (default all three)")
+    p.add_argument("--algorithms", nargs="+", default=list(ALGORITHMS), metavar="ALGO",
+                   help=f"registered learners (uuvrl train --learners; default the paper's "
+                        f"{', '.join(ALGORITHMS)})")
     p.add_argument("--episodes", type=int, default=None,
                    help="override train.episodes (default: the presets' 400 / 200; quick 12)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",

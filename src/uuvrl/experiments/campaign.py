@@ -20,10 +20,8 @@ from pathlib import Path
 from typing import Any
 
 from uuvrl.experiments.campaign_file import (
-    ALGO_LABELS,
     ALGORITHMS,
     CAMPAIGN_FILE,
-    LONGEST_FIRST,
     TASK_SCENARIOS,
     CampaignSettings,
     algorithm_label,
@@ -105,6 +103,6 @@ def tasks_arg(values: Sequence[str]) -> tuple[str, ...]:
 
 
 __all__ = [
-    "ALGORITHMS", "ALGO_LABELS", "CAMPAIGN_FILE", "LONGEST_FIRST", "QUICK_OVERRIDES", "TASK_SCENARIOS",
+    "ALGORITHMS", "CAMPAIGN_FILE", "QUICK_OVERRIDES", "TASK_SCENARIOS",
     "CampaignSettings", "campaign_specs", "paper_config_dir", "run_campaign", "settings_of", "tasks_arg",
 ]

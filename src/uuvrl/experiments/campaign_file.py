@@ -3,7 +3,8 @@ labels, training order), the task -> scenarios table, :class:`CampaignSettings` 
 ``campaign.json`` it leaves in its folder (:func:`campaign_record`, :func:`settings_of`).
 
 Both the campaign runner (:mod:`uuvrl.experiments.campaign`) and the report
-(:mod:`uuvrl.experiments.report`) import this module; it imports neither.
+(:mod:`uuvrl.experiments.report`) import this module; it imports neither. Learner names, labels
+and costs come from the learner registry (:mod:`uuvrl.learning.registry`).
 """
 
 from __future__ import annotations
@@ -15,14 +16,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from uuvrl.learning import registry
 from uuvrl.tasks.ids import TASK_SPECS
 
 ALGORITHMS = ("il-td3", "td3", "ddpg")
-"""The campaign's learners, in the report's column order."""
-LONGEST_FIRST = ("td3", "ddpg", "il-td3")
-"""Training order: IL-TD3's imitation phase is cheap, so two workers end together this way."""
-ALGO_LABELS = {"il-td3": "IL-TD3", "td3": "TD3", "ddpg": "DDPG"}
-"""Display names of the algorithms (others are shown upper-cased)."""
+"""The paper's learners: the campaign's default, in the report's column order."""
 TASK_SCENARIOS: dict[str, tuple[str, ...]] = {t.key: t.paper_scenarios for t in TASK_SPECS}
 """Each task key's paper scenarios (normal, current, fault), from :mod:`uuvrl.tasks.ids`."""
 CAMPAIGN_FILE = "campaign.json"
@@ -30,14 +28,19 @@ CAMPAIGN_FILE = "campaign.json"
 
 
 def algorithm_label(algo: str) -> str:
-    """Display name of an algorithm (``il-td3`` -> ``IL-TD3``; unknown ones upper-cased)."""
-    return ALGO_LABELS.get(algo, algo.upper())
+    """Display name of a learner (``il-td3`` -> ``IL-TD3``; unregistered ones upper-cased)."""
+    return registry.label(algo)
 
 
 def training_order(algorithms: Sequence[str]) -> list[str]:
-    """``algorithms`` in :data:`LONGEST_FIRST` order; names not in it follow, in the given order."""
-    known = [a for a in LONGEST_FIRST if a in algorithms]
-    return known + [a for a in algorithms if a not in LONGEST_FIRST]
+    """``algorithms`` with the costlier learners first (``LearnerSpec.cost_rank``), so that two
+    workers end together; equal ranks keep the given order."""
+    return registry.campaign_order(algorithms)
+
+
+def report_order(algorithms: Sequence[str]) -> list[str]:
+    """The report's column order: the paper's learners first, then any others as given."""
+    return [a for a in ALGORITHMS if a in algorithms] + [a for a in algorithms if a not in ALGORITHMS]
 
 
 @dataclass(frozen=True)
@@ -68,9 +71,16 @@ class CampaignSettings:
         bad = [t for t in self.tasks if t not in TASK_SCENARIOS]
         if bad or not self.tasks:
             raise ValueError(f"--tasks {bad or list(self.tasks)}: allowed are {list(TASK_SCENARIOS)}")
-        bad = [a for a in self.algorithms if a not in ALGORITHMS]
-        if bad or not self.algorithms:
-            raise ValueError(f"algorithms {bad}: allowed are {list(ALGORITHMS)}")
+        if not self.algorithms:
+            raise ValueError(f"--algorithms: give at least one of {registry.names()}")
+        for a in self.algorithms:
+            try:
+                registry.get(a)
+            except registry.LearnerUnavailable:
+                pass  # a campaign folder read back for its report on a machine without torch
+            except ValueError:
+                raise ValueError(f"--algorithms {a!r} is not a registered learner; allowed are "
+                                 f"{registry.names()}") from None
         if self.episodes is not None and self.episodes < 1:
             raise ValueError(f"--episodes must be >= 1, got {self.episodes}")
 
@@ -110,13 +120,12 @@ def settings_of(out_dir: str | Path) -> tuple[CampaignSettings, str]:
 
 __all__ = [
     "ALGORITHMS",
-    "ALGO_LABELS",
     "CAMPAIGN_FILE",
-    "LONGEST_FIRST",
     "TASK_SCENARIOS",
     "CampaignSettings",
     "algorithm_label",
     "campaign_record",
+    "report_order",
     "settings_of",
     "training_order",
 ]

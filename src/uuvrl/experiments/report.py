@@ -29,10 +29,10 @@ from typing import Any
 import numpy as np
 
 from uuvrl.experiments.campaign_file import (
-    ALGORITHMS,
     CAMPAIGN_FILE,
     TASK_SCENARIOS,
     algorithm_label,
+    report_order,
     settings_of,
 )
 from uuvrl.experiments.metrics import CLAIM_BANDS, channel_settling_time
@@ -236,7 +236,7 @@ def _scenarios_of(data: CampaignData, task: str) -> list[str]:
 
 
 def _algos(data: CampaignData, task: str) -> list[str]:
-    return [a for a in ALGORITHMS if a in data.train.get(task, {})]
+    return report_order(list(data.train.get(task, {})))
 
 
 def _label(algo: str) -> str:

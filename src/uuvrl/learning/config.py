@@ -21,7 +21,6 @@ import yaml
 
 from uuvrl.tasks.ids import TASK_KEYS, task_spec
 
-ALGORITHMS = ("il-td3", "td3", "ddpg")
 COMPILE_AUTO_UPDATES = 20_000
 """``algo.compile: null`` compiles when a run plans at least this many TD3 updates."""
 TASKS = TASK_KEYS
