@@ -23,7 +23,7 @@ from uuvrl.learning.config import (
 from uuvrl.learning.export import load_actor, torch_thrust
 from uuvrl.learning.policy import TorchPolicy
 from uuvrl.learning.run_folder import PROGRESS_COLUMNS as CSV_COLUMNS
-from uuvrl.learning.trainer import Trainer
+from uuvrl.learning.trainer import Trainer, make_env
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = [
@@ -84,6 +84,27 @@ def test_config_errors_name_the_key(tmp_path: Path) -> None:
     bad.write_text("env:\n  curent: paper-task1\n")
     with pytest.raises(ValueError, match=r"bad\.yaml.*'env\.curent'.*current"):
         load_config(bad)
+
+
+def test_a_config_file_sets_the_reward_unit_and_weights(tmp_path: Path) -> None:
+    path = tmp_path / "normalised.yaml"
+    path.write_text("env:\n  task: task1\n  task_params: {thrust_unit: normalised}\n")
+    cfg = load_config(path)
+    assert cfg.env.task_params == {"thrust_unit": "normalised"}
+    assert cfg.env.make_kwargs()["task_params"] == {"thrust_unit": "normalised"}
+    env = make_env(cfg)
+    assert env.unwrapped.task.thrust_unit == "normalised"  # type: ignore[attr-defined]
+    # --set reaches one entry; a config without task_params leaves the task's defaults alone
+    cfg2 = apply_overrides(Config(), ["env.task_params.thrust_unit=normalised"])
+    assert cfg2.env.task_params == {"thrust_unit": "normalised"}
+    assert "task_params" not in Config().env.make_kwargs()
+    assert config_from_dict(config_to_dict(cfg2)) == cfg2
+    with pytest.raises(ValueError, match=r"env\.task_params.*unknown task_params \['thrust_units'\]"):
+        apply_overrides(Config(), ["env.task_params.thrust_units=N"])
+    with pytest.raises(ValueError, match=r"env\.task_params.*thrust_unit 'kg' is not one of"):
+        apply_overrides(Config(), ["env.task_params.thrust_unit=kg"])
+    with pytest.raises(ValueError, match=r"env\.task_params.*not a finite number"):
+        apply_overrides(Config(), ["env.task_params.thrust_weight=.nan"])
 
 
 def test_overrides_and_round_trip() -> None:

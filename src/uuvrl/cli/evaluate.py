@@ -22,10 +22,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from uuvrl.cli.pid import write_csv
     from uuvrl.experiments.evaluation import comparison_table, evaluate, load_controller
     from uuvrl.experiments.plotting import plot_episodes
     from uuvrl.experiments.scenarios import load_scenario
+    from uuvrl.experiments.timeseries import write_timeseries
     from uuvrl.io import write_json
 
     scenario = load_scenario(args.scenario)
@@ -35,12 +35,12 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     results = {metrics["label"]: metrics}
     shown = [records[0]]
-    write_csv(out / "timeseries.csv", records[0].columns())
+    write_timeseries(out / "timeseries.csv", records[0])
     if args.compare == "pid" and args.controller != "pid":
         pid_records, pid_metrics = evaluate(load_controller("pid"), scenario, args.episodes, args.seed)
         results["PID"] = pid_metrics
         shown.append(pid_records[0])
-        write_csv(out / "timeseries_pid.csv", pid_records[0].columns())
+        write_timeseries(out / "timeseries_pid.csv", pid_records[0])
     write_json(out / "metrics.json", results if len(results) > 1 else metrics)
     plot_episodes(shown, out / "response.png", f"{' vs '.join(r.label for r in shown)} on {scenario.name}")
     print(comparison_table({scenario.name: results}))

@@ -4,12 +4,9 @@ and plots (response.png, pid_terms.png) to ``--out``."""
 from __future__ import annotations
 
 import argparse
-import csv
 import dataclasses
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from uuvrl.cli import CLIError
 from uuvrl.io import write_json
@@ -70,17 +67,6 @@ def _scenario(args: argparse.Namespace) -> Any:
     return dataclasses.replace(sc, **changes) if changes else sc
 
 
-def write_csv(path: Path, columns: dict[str, np.ndarray]) -> None:
-    """One column per entry, one row per time sample; NaN written as an empty cell."""
-    names = list(columns)
-    rows = np.column_stack([columns[n] for n in names])
-    with path.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(names)
-        for row in rows:
-            w.writerow(["" if np.isnan(v) else f"{v:.9g}" for v in row])
-
-
 def run(args: argparse.Namespace) -> int:
     import gymnasium
 
@@ -88,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
     from uuvrl.controllers.pid import PIDController
     from uuvrl.experiments.metrics import episode_metrics
     from uuvrl.experiments.plotting import plot_episodes, plot_pid_terms
+    from uuvrl.experiments.timeseries import write_timeseries
     from uuvrl.rollout import run_episode
 
     for flag, value in (("--band-m", args.band_m), ("--band-rad", args.band_rad)):
@@ -116,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
     }
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
-    write_csv(out / "timeseries.csv", rec.columns())
+    write_timeseries(out / "timeseries.csv", rec)
     write_json(out / "metrics.json", metrics)
     title = f"PID ({pid.config.reading}) on {sc.task}, scenario {args.scenario}"
     if sc.current != "none":

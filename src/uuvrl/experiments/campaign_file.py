@@ -61,7 +61,7 @@ class CampaignSettings:
     """Further dotted config overrides for every training run."""
     batch_seeds: bool = True
     """Train each (task, algorithm)'s seeds together as one seed batch (``train.n_seeds``) in one
-    process (local backend): about twice the seed-steps per second of one run per seed, but a
+    process (on every backend): about twice the seed-steps per second of one run per seed, but a
     batch keeps no checkpoints (an interrupted batch starts again). Each seed keeps its own run
     folder and result either way."""
 

@@ -137,21 +137,11 @@ def plot_pid_terms(record: EpisodeRecord, path: str | Path | None = None, title:
 
 
 def read_progress(path: str | Path) -> dict[str, np.ndarray]:
-    """A run's ``progress.csv`` as columns (numbers; ``phase`` kept as text)."""
-    import csv
+    """A run's ``progress.csv`` as columns (the run folder's one reader,
+    :func:`uuvrl.learning.run_folder.read_progress`)."""
+    from uuvrl.learning.run_folder import read_progress as read
 
-    with Path(path).open(newline="") as fh:
-        rows = list(csv.DictReader(fh))
-    if not rows:
-        raise ValueError(f"{path}: no episodes logged")
-    out: dict[str, np.ndarray] = {}
-    for key in rows[0]:
-        values = [r[key] for r in rows]
-        try:
-            out[key] = np.array([float(v) if v != "" else np.nan for v in values])
-        except ValueError:
-            out[key] = np.array(values)
-    return out
+    return read(path)
 
 
 def plot_training(

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import math
 import types
 import typing
 from dataclasses import dataclass, field
@@ -48,12 +49,23 @@ class EnvConfig:
     early_termination: bool | None = _f(
         None, "end episodes in the reward's terminal case; null = env default (on for random)"
     )
+    task_params: dict[str, Any] = _f(
+        {}, "settings of the task's reward and reference (e.g. thrust_unit: normalised, weights; "
+        "docs/envs.md); {} = the task's defaults"
+    )
 
     def __post_init__(self) -> None:
         try:  # any spelling of the task (task1, 1, depth-attitude) is stored as its key
             object.__setattr__(self, "task", task_spec(self.task).key)
         except ValueError as err:
             raise ValueError(f"env.task: {err}") from None
+        if self.task_params:
+            from uuvrl.tasks import get_task  # the task checks names and values itself
+
+            try:
+                get_task(task_spec(self.task).name, self.task_params)
+            except (TypeError, ValueError) as err:
+                raise ValueError(f"env.task_params: {err}") from None
 
     def make_kwargs(self) -> dict[str, Any]:
         """Keyword arguments for ``gymnasium.make`` (nulls left to the env's defaults)."""
@@ -64,6 +76,8 @@ class EnvConfig:
                 kw[name] = v
         if self.faults:
             kw["faults"] = list(self.faults)
+        if self.task_params:
+            kw["task_params"] = dict(self.task_params)
         return kw
 
     @property
@@ -247,6 +261,8 @@ def _type_name(tp: Any) -> str:
         return " or ".join(_type_name(a) for a in typing.get_args(tp))
     if origin is tuple:
         return f"a list of {_type_name(typing.get_args(tp)[0])}"
+    if origin is dict:
+        return "a mapping of names to values"
     if tp is type(None):
         return "null"
     return {bool: "a boolean", int: "an integer", float: "a number", str: "a string"}.get(tp, str(tp))
@@ -268,6 +284,17 @@ def _coerce(value: Any, tp: Any, key: str) -> Any:
             except ValueError:
                 continue
         raise bad
+    if origin is dict:
+        if not isinstance(value, dict) or not all(isinstance(k, str) for k in value):
+            raise bad
+        for k, v in value.items():
+            if isinstance(v, float) and not math.isfinite(v):
+                raise ValueError(f"config key {key!r}: {k} = {v!r} is not a finite number")
+            if not isinstance(v, (bool, int, float, str)) and not (
+                    isinstance(v, list) and all(isinstance(x, (int, float)) for x in v)):
+                raise ValueError(f"config key {key!r}: {k} = {v!r} must be a number, a string, "
+                                 "a boolean or a list of numbers")
+        return dict(value)
     if origin is tuple:
         if isinstance(value, str):  # a single fault spec or name is a one-element list
             value = [value]
@@ -336,7 +363,8 @@ def config_to_dict(cfg: Config) -> dict[str, Any]:
     for name in SECTIONS:
         sec = getattr(cfg, name)
         out[name] = {
-            f.name: list(v) if isinstance(v := getattr(sec, f.name), tuple) else v
+            f.name: list(v) if isinstance(v := getattr(sec, f.name), tuple)
+            else dict(v) if isinstance(v, dict) else v
             for f in dataclasses.fields(sec)
         }
     return out
@@ -370,6 +398,13 @@ def apply_overrides(cfg: Config, overrides: list[str] | tuple[str, ...]) -> Conf
             raise ValueError(
                 f"unknown config section {section!r} in {text!r}; valid sections: {', '.join(SECTIONS)}"
             )
+        name, _, item = name.partition(".")  # env.task_params.thrust_unit: one entry of a mapping
+        if item:
+            current = data[section].get(name)
+            if not isinstance(current, dict):
+                raise ValueError(f"override {text!r}: {section}.{name} is not a mapping key")
+            data[section][name] = {**current, item: value}
+            continue
         data[section][name] = value
     return config_from_dict(data)
 

@@ -28,6 +28,7 @@ from uuvrl.experiments.sweep.spec import (
     run_id_for,
     set_values,
 )
+from uuvrl.learning.config import Config, config_from_dict, config_to_dict, load_config
 
 GRID_KEYS = ("name", "base", "set", "grid", "runs", "seeds", "scenarios", "evaluation", "baselines",
              "search", "workers")
@@ -107,7 +108,6 @@ def _seed_of(cfg_dict: Mapping[str, Any]) -> int:
 def expand_grid(grid: Mapping[str, Any], root: str | Path = ".", src: str = "grid") -> list[RunSpec]:
     """All runs of a grid mapping (see the module docstring), baselines last; ``root``: the folder
     relative paths are read from (the grid file's), ``src``: its name in error messages."""
-    from uuvrl.learning.config import Config, config_from_dict, config_to_dict, load_config
 
     if not isinstance(grid, Mapping):
         raise GridError(f"{src}: a grid must be a mapping with keys from {list(GRID_KEYS)}")

@@ -21,6 +21,7 @@ from typing import Any
 from uuvrl.experiments.sweep.runner import RESULT_FILE, RUNS_DIR, read_json
 from uuvrl.experiments.sweep.spec import RunSpec
 from uuvrl.io import atomic_write_text, write_json
+from uuvrl.learning.config import config_to_dict
 
 BASE_COLUMNS = ("run_id", "status", "kind", "label", "task", "seed", "scenario", "error")
 """The first columns of ``results.csv``, in this order; the others follow as the rows give them."""
@@ -56,7 +57,6 @@ def result_rows(results: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
             _flatten("", res["config"], cfg)
         elif res.get("kind") == "train" and res.get("spec"):
             with contextlib.suppress(Exception):
-                from uuvrl.learning.config import config_to_dict
 
                 _flatten("", config_to_dict(RunSpec.from_dict(res["spec"]).config()), cfg)
         base.update(cfg)

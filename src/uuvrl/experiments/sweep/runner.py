@@ -31,6 +31,7 @@ from uuvrl.experiments.sweep.spec import RunSpec, as_spec
 from uuvrl.experiments.timeseries import FILE_NAME as TIMESERIES_FILE
 from uuvrl.experiments.timeseries import write_timeseries
 from uuvrl.io import write_json
+from uuvrl.learning.config import Config, config_to_dict
 
 RESULT_FILE = "result.json"
 """Written last by :func:`run_one`: its presence (status ok, same fingerprint) marks a run done."""
@@ -65,7 +66,6 @@ def completed_result(spec: RunSpec, out_dir: str | Path) -> dict[str, Any] | Non
 def same_fingerprint(old: Mapping[str, Any], new: Mapping[str, Any]) -> bool:
     """Whether a stored fingerprint still describes ``new``: equal, except that a config key the
     stored one lacks (added to uuvrl since) counts as equal when ``new`` holds its default."""
-    from uuvrl.learning.config import Config, config_to_dict
 
     if {k: v for k, v in old.items() if k != "config"} != {k: v for k, v in new.items() if k != "config"}:
         return False
@@ -114,7 +114,6 @@ def _evaluate_run(spec: RunSpec, run_dir: Path, result: dict[str, Any], t0: floa
     """Evaluate the run's controller on ``spec.scenarios``, write ``result.json`` and return it."""
     if spec.kind == "train":
         from uuvrl.experiments.plotting import read_progress  # with matplotlib: only when needed
-        from uuvrl.learning.config import config_to_dict
 
         cfg = spec.config()
         result["config"] = config_to_dict(cfg)

@@ -1,9 +1,8 @@
 """Run specs: :class:`RunSpec` (one unit of work), its fingerprint, run ids and baseline runs.
 
 A spec holds no state of its own: its training config is resolved from ``base`` and ``overrides``
-on demand. :mod:`uuvrl.learning.config` is imported where it is used, since importing it runs
-``uuvrl.learning``'s package init, which imports torch (an optional extra), and the sweep package
-must import without torch (``uuvrl report`` reads sweep folders on machines that never train).
+on demand (:mod:`uuvrl.learning.config` is torch-free, so the sweep package imports without
+torch: ``uuvrl report`` reads sweep folders on machines that never train).
 """
 
 from __future__ import annotations
@@ -14,12 +13,10 @@ import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+from uuvrl.learning.config import Config, config_from_dict, config_to_dict, load_config
 from uuvrl.tasks.ids import TASK_SPECS
-
-if TYPE_CHECKING:
-    from uuvrl.learning.config import Config
 
 SCENARIO_TASK = {t.key: t.name for t in TASK_SPECS}
 """Training config ``env.task`` -> the scenario task it is evaluated on (from :mod:`uuvrl.tasks.ids`)."""
@@ -62,7 +59,6 @@ class RunSpec:
 
     def config(self) -> Config:
         """The resolved training :class:`~uuvrl.learning.config.Config` (``kind="train"`` only)."""
-        from uuvrl.learning.config import Config, config_from_dict, config_to_dict, load_config
 
         cfg = load_config(self.base) if self.base else Config()
         return config_from_dict(set_values(config_to_dict(cfg), dict(self.overrides)))
@@ -70,7 +66,6 @@ class RunSpec:
     def fingerprint(self) -> dict[str, Any]:
         """What a finished result must match to be reused: the resolved config (or controller),
         scenarios and evaluation settings."""
-        from uuvrl.learning.config import config_to_dict
 
         fp: dict[str, Any] = {"kind": self.kind, "scenarios": list(self.scenarios),
                               "eval_episodes": self.eval_episodes, "eval_seed": self.eval_seed}
