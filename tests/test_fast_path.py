@@ -106,7 +106,7 @@ def test_matmul_dtype_auto_falls_back_without_native_bf16(monkeypatch: pytest.Mo
     monkeypatch.setattr(fast, "bf16_supported", lambda: True)
     assert fast.resolve_matmul_dtype("auto") is True
     assert fast.resolve_matmul_dtype("float32") is False
-    with pytest.raises(ValueError, match=r"algo\.matmul_dtype 'fp16'.*allowed"):
+    with pytest.raises(ValueError, match=r"speed\.matmul_dtype 'fp16'.*allowed"):
         fast.resolve_matmul_dtype("fp16")
 
 

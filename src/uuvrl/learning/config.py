@@ -23,7 +23,7 @@ import yaml
 from uuvrl.tasks.ids import TASK_KEYS, task_spec
 
 COMPILE_AUTO_UPDATES = 20_000
-"""``algo.compile: null`` compiles when a run plans at least this many TD3 updates."""
+"""``speed.compile: null`` compiles when a run plans at least this many TD3 updates."""
 TASKS = TASK_KEYS
 
 

@@ -66,7 +66,7 @@ def bf16_supported() -> bool:
 
 
 def resolve_matmul_dtype(name: str) -> bool:
-    """``algo.matmul_dtype`` -> use bf16 products? ``auto`` falls back to float32 when the CPU
+    """``speed.matmul_dtype`` -> use bf16 products? ``auto`` falls back to float32 when the CPU
     has no native bf16; an explicit ``bfloat16`` is honoured (slow but correct) anywhere."""
     if name == "float32":
         return False
@@ -74,7 +74,7 @@ def resolve_matmul_dtype(name: str) -> bool:
         return True
     if name == "auto":
         return bf16_supported()
-    raise ValueError(f"algo.matmul_dtype {name!r} is not known; allowed: 'float32', 'bfloat16', 'auto'")
+    raise ValueError(f"speed.matmul_dtype {name!r} is not known; allowed: 'float32', 'bfloat16', 'auto'")
 
 
 # ---- stacked MLP: forward and backward ------------------------------------------------------
