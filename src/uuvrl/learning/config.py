@@ -49,10 +49,9 @@ class EnvConfig:
     early_termination: bool | None = _f(
         None, "end episodes in the reward's terminal case; null = env default (on for random)"
     )
-    task_params: dict[str, Any] = _f(
-        {}, "settings of the task's reward and reference (e.g. thrust_unit: normalised, weights; "
-        "docs/envs.md); {} = the task's defaults"
-    )
+    task_params: dict[str, Any] = field(default_factory=dict, metadata={"doc": (
+        "settings of the task's reward and reference (e.g. thrust_unit: normalised, weights; "
+        "docs/envs.md); {} = the task's defaults")})
 
     def __post_init__(self) -> None:
         try:  # any spelling of the task (task1, 1, depth-attitude) is stored as its key

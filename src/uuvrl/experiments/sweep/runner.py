@@ -188,8 +188,8 @@ def seed_batches(specs: Sequence[RunSpec]) -> list[list[RunSpec]]:
 def run_seed_batch(units: Sequence[RunSpec | Mapping[str, Any]], out_dir: str | Path
                    ) -> list[dict[str, Any]]:
     """Train runs that differ only in consecutive ``train.seed`` as one seed batch (one process,
-    :class:`~uuvrl.learning.trainer.Trainer` with ``train.n_seeds``), then file each seed's folder under its own
-    run id and evaluate it there. A seed batch keeps no checkpoints: interrupted, it starts again
+    :class:`~uuvrl.learning.trainer.Trainer` with ``train.n_seeds``), then file each seed's folder
+    under its own run id and evaluate it there. A seed batch keeps no checkpoints: interrupted, it starts again
     (whole); its finished seeds are each a complete run that later sweeps skip."""
     from uuvrl.learning.trainer import Trainer
 
