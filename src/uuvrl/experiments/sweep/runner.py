@@ -189,8 +189,8 @@ def run_seed_batch(units: Sequence[RunSpec | Mapping[str, Any]], out_dir: str | 
                    ) -> list[dict[str, Any]]:
     """Train runs that differ only in consecutive ``train.seed`` as one seed batch (one process,
     :class:`~uuvrl.learning.trainer.Trainer` with ``train.n_seeds``), then file each seed's folder
-    under its own run id and evaluate it there. A seed batch keeps no checkpoints: interrupted, it starts again
-    (whole); its finished seeds are each a complete run that later sweeps skip."""
+    under its own run id and evaluate it there. A seed batch keeps no checkpoints: interrupted,
+    it starts again (whole); its finished seeds are each a complete run that later sweeps skip."""
     from uuvrl.learning.trainer import Trainer
 
     specs = [as_spec(s) for s in units]
