@@ -65,7 +65,8 @@ def test_evaluate_errors(tiny_run: Path, tmp_path: Path, capsys: pytest.CaptureF
                  "--out", str(tmp_path)]) == 2
     assert "trained for task 'depth-attitude'" in capsys.readouterr().err
     assert main(["evaluate", "--controller", "nothing-here", "--scenario", "task1-normal"]) == 2
-    assert "give 'pid', a run folder or an .onnx file" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "unknown controller 'nothing-here'" in err and "'pid', 'pid-tuned', 'lqr', 'mpc'" in err
     assert main(["evaluate", "--controller", "pid", "--scenario", "task9"]) == 2
     assert "unknown scenario 'task9'" in capsys.readouterr().err
 

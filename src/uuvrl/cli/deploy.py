@@ -12,8 +12,9 @@ HELP = "fly a controller on an ArduSub vehicle (or the uuvrl sitl twin) over MAV
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--controller", required=True, metavar="RUN_DIR|pid|FILE.onnx",
-                   help="'pid' (paper gains), an actor.onnx (policy.json beside it) or a run folder")
+    p.add_argument("--controller", required=True, metavar="RUN_DIR|NAME[:OPTS]|FILE.onnx",
+                   help="a named controller ('pid': paper gains, 'lqr', 'mpc'; options as "
+                        "NAME:KEY=VALUE,...), an actor.onnx (policy.json beside it) or a run folder")
     p.add_argument("--task", default="depth-attitude", choices=["depth-attitude"], help="task (task 1)")
     p.add_argument("--target", required=True, metavar="z,phi,theta",
                    help="target depth (m), roll and pitch (rad), e.g. 1.5,0,0")

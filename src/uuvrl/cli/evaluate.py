@@ -5,18 +5,22 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-HELP = "evaluate a controller (run folder, pid or .onnx) on a named scenario or a scenario file"
+HELP = ("evaluate a controller (pid, lqr, mpc, a run folder or an .onnx) on a named scenario or a "
+        "scenario file")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--controller", required=True, metavar="RUN_DIR|pid|FILE.onnx",
-                   help="a training run folder, 'pid', or an exported actor.onnx (policy.json beside it)")
+    p.add_argument("--controller", required=True, metavar="RUN_DIR|NAME[:OPTS]|FILE.onnx",
+                   help="a training run folder, a named controller (pid, lqr, mpc; options as "
+                        "NAME:KEY=VALUE,..., e.g. mpc:fault_aware=true), or an exported actor.onnx "
+                        "(policy.json beside it)")
     p.add_argument("--scenario", required=True, metavar="NAME|FILE.yaml",
                    help="task1-normal, task1-current, task1-fault, task2-normal, task2-current, "
                         "task2-fault, or a scenario YAML file")
     p.add_argument("--episodes", type=int, default=1, help="episodes (seeds seed..seed+K-1)")
     p.add_argument("--seed", type=int, default=0, help="first episode seed (default 0)")
-    p.add_argument("--compare", choices=["pid"], default=None, help="also run the PID and draw it beside")
+    p.add_argument("--compare", default=None, metavar="NAME[:OPTS]",
+                   help="also run this named controller (e.g. pid) and draw it beside")
     p.add_argument("--label", default=None, help="legend label of the controller")
     p.add_argument("--out", type=Path, default=Path("out/evaluate"), help="output folder")
 
@@ -36,11 +40,13 @@ def run(args: argparse.Namespace) -> int:
     results = {metrics["label"]: metrics}
     shown = [records[0]]
     write_csv(out / "timeseries.csv", records[0].columns())
-    if args.compare == "pid" and args.controller != "pid":
-        pid_records, pid_metrics = evaluate(load_controller("pid"), scenario, args.episodes, args.seed)
-        results["PID"] = pid_metrics
-        shown.append(pid_records[0])
-        write_csv(out / "timeseries_pid.csv", pid_records[0].columns())
+    if args.compare is not None and args.compare != args.controller:
+        other = load_controller(args.compare)
+        cmp_records, cmp_metrics = evaluate(other, scenario, args.episodes, args.seed)
+        results[cmp_metrics["label"]] = cmp_metrics
+        shown.append(cmp_records[0])
+        stem = args.compare.partition(":")[0]
+        write_csv(out / f"timeseries_{stem}.csv", cmp_records[0].columns())
     write_json(out / "metrics.json", results if len(results) > 1 else metrics)
     plot_episodes(shown, out / "response.png", f"{' vs '.join(r.label for r in shown)} on {scenario.name}")
     print(comparison_table({scenario.name: results}))

@@ -1,4 +1,4 @@
-"""Evaluate any controller (PID, a run folder, an ONNX file) on a scenario: metrics, series, plots.
+"""Evaluate any controller (PID, LQR, MPC, a run folder, an ONNX file) on a scenario: metrics, series, plots.
 
 One path for every controller: the scenario gives the env (``Scenario.env_id`` and
 ``env_kwargs``), :func:`load_controller` gives a :class:`~uuvrl.controllers.Controller`, and
@@ -14,7 +14,8 @@ campaigns and ``uuvrl deploy`` (:func:`uuvrl.hardware.deploy.deploy_controller`)
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+import time
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -42,14 +43,25 @@ class LoadedController:
     """A controller ready to run, with what the env must look like for it."""
 
     controller: Controller | None
-    """None for ``pid``: it is built for the env (it needs the env's vehicle and layout)."""
+    """None for a named controller (``pid``, ``lqr``, ``mpc``, ...): it is built for the env
+    (it needs the env's vehicle, layout, period and faults) by :attr:`build`."""
     label: str
     env_options: Mapping[str, Any]
     """Env options the controller depends on: ``task``, ``observation`` (the observation set)
-    and ``dt`` (s); empty for ``pid``."""
+    and ``dt`` (s); empty for a named controller."""
     source: str
     policy: PolicyFile | None = None
-    """The policy's ``policy.json`` (None for ``pid``)."""
+    """The policy's ``policy.json`` (None for a named controller)."""
+    build: Callable[[Any, str], Controller] | None = None
+    """For a named controller: ``build(env, task) -> Controller``."""
+
+    def for_env(self, env: Any, task: str) -> Controller:
+        """The controller to run on ``env`` (task ``task``)."""
+        if self.controller is not None:
+            return self.controller
+        if self.build is None:
+            raise ValueError(f"controller {self.source}: nothing to build it with")
+        return self.build(env, task)
 
     @property
     def task(self) -> str | None:
@@ -63,18 +75,28 @@ class LoadedController:
 
 
 def load_controller(spec: str | Path, backend: Backend = "auto") -> LoadedController:
-    """``pid``, a training run folder (``actor.safetensors``/``actor.onnx`` + ``policy.json``) or an
-    ``.onnx`` file with its ``policy.json`` beside it.
+    """A named controller (``pid``, ``lqr``, ``mpc``, with options as ``NAME:KEY=VALUE,...``;
+    :mod:`uuvrl.controllers.registry`), a training run folder (``actor.safetensors``/``actor.onnx``
+    + ``policy.json``) or an ``.onnx`` file with its ``policy.json`` beside it.
 
     The observation layout is decided here, once: the set ``policy.json`` names
     (:attr:`~uuvrl.policy_file.PolicyFile.observation_set`, else the task's default), checked
     against the file's observation names."""
     from uuvrl.controllers.policy import OnnxPolicy
+    from uuvrl.controllers.registry import controller_for_env, controller_names, parse_spec, spec_label
 
     text = str(spec)
-    if text == "pid":
-        return LoadedController(None, "PID", {}, "pid")
     path = Path(text)
+    if not path.exists() and path.suffix != ".onnx":
+        if "/" in text or "\\" in text:
+            raise ValueError(f"--controller {text!r}: no such run folder; give one of "
+                             f"{controller_names()}, a run folder or an .onnx file")
+        parse_spec(text)  # a bad name or option fails here, listing the choices
+
+        def build(env: Any, task: str) -> Controller:
+            return controller_for_env(text, env, task=task)
+
+        return LoadedController(None, spec_label(text), {}, text, build=build)
     if path.suffix == ".onnx":
         if not path.exists():
             raise FileNotFoundError(f"--controller {text}: no such file")
@@ -84,7 +106,8 @@ def load_controller(spec: str | Path, backend: Backend = "auto") -> LoadedContro
         policy = read_policy_file(path)
         ctrl = _run_policy(path, policy, backend)
     else:
-        raise ValueError(f"--controller {text!r}: give 'pid', a run folder or an .onnx file")
+        raise ValueError(f"--controller {text!r}: give one of {controller_names()}, a run folder or "
+                         "an .onnx file")
     task = policy_task(policy)
     observation = policy_observation(policy, task)
     env_options = {"task": task, "observation": observation, "dt": policy.dt_s}
@@ -176,16 +199,21 @@ def evaluate(
     label: str | None = None,
 ) -> tuple[list[EpisodeRecord], dict[str, Any]]:
     """Run ``episodes`` episodes (seeds ``seed + k``); return the records and a metrics dict."""
-    from uuvrl.controllers.pid import PIDController
-
     if episodes < 1:
         raise ValueError(f"--episodes must be >= 1, got {episodes}")
     env = _env_for(loaded, scenario)
-    ctrl = loaded.controller or PIDController.for_env(env, task=scenario.task)
+    ctrl = TimedController(loaded.for_env(env, scenario.task))
     name = label or loaded.label
-    records = [run_episode(ctrl, env, seed=seed + k, label=name) for k in range(episodes)]
+    records = []
+    per = []
+    for k in range(episodes):
+        ctrl.seconds.clear()
+        rec = run_episode(ctrl, env, seed=seed + k, label=name)
+        records.append(rec)
+        m = episode_metrics(rec, windows={"scenario": scenario.window})
+        m["compute_ms"] = ctrl.percentiles_ms()
+        per.append(m)
     env.close()
-    per = [episode_metrics(r, windows={"scenario": scenario.window}) for r in records]
     return records, {
         "controller": loaded.source,
         "label": name,
@@ -196,15 +224,58 @@ def evaluate(
     }
 
 
+class TimedController:
+    """A controller that records the wall time of each ``act`` call (s), passing everything
+    else through (``dt``, ``terms``, ...)."""
+
+    def __init__(self, controller: Controller) -> None:
+        self.controller = controller
+        self.seconds: list[float] = []
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.controller, name)
+
+    @property
+    def dt(self) -> float:
+        return float(self.controller.dt)
+
+    def reset(self, n_envs: int) -> None:
+        self.controller.reset(n_envs)
+
+    def act(self, obs: Any, info: Mapping[str, Any]) -> Any:
+        t0 = time.perf_counter()
+        out = self.controller.act(obs, info)
+        self.seconds.append(time.perf_counter() - t0)
+        return out
+
+    def percentiles_ms(self) -> dict[str, float]:
+        """p50, p99 and max of the recorded ``act`` times, ms (NaN when none)."""
+        if not self.seconds:
+            return {"p50": math.nan, "p99": math.nan, "max": math.nan}
+        ms = 1e3 * np.asarray(self.seconds)
+        return {"p50": float(np.percentile(ms, 50)), "p99": float(np.percentile(ms, 99)),
+                "max": float(ms.max())}
+
+
+def _mean(per_episode: Sequence[Mapping[str, Any]], key: str) -> float:
+    return float(np.mean([m.get(key, math.nan) for m in per_episode]))
+
+
 def summarise(per_episode: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     """Mean over episodes of the headline numbers (scenario-window MAE per channel, settling
-    time, overshoot, thruster usage, return); settling is None if any episode never settled."""
+    time, overshoot, thruster usage, peak and chatter, compute per step, return); settling is
+    None if any episode never settled."""
     first = per_episode[0]
     out: dict[str, Any] = {
         "return": float(np.mean([m["return"] for m in per_episode])),
         "thruster_usage_n": float(np.mean([m["thruster_usage_n"] for m in per_episode])),
+        "thruster_peak_n": _mean(per_episode, "thruster_peak_n"),
+        "thruster_chatter_n": _mean(per_episode, "thruster_chatter_n"),
         "channels": {},
     }
+    if all("compute_ms" in m for m in per_episode):
+        out["compute_ms"] = {q: float(np.mean([m["compute_ms"][q] for m in per_episode]))
+                             for q in ("p50", "p99", "max")}
     for ch in first["channels"]:
         rows = [m["channels"][ch] for m in per_episode]
         settle = [r["settling_time_s"] for r in rows]

@@ -21,6 +21,9 @@ referenced channel (task 1: z, phi, theta; task 2: z), sampled at the record's t
 - ``max_abs_error``: max |e| (m or rad).
 - ``thruster_usage_n``: mean over steps of sum |F_applied| (N), :func:`thruster_usage`;
   ``thruster_command_usage_n`` the same for the commanded thrust.
+- ``thruster_peak_n``: max over steps of sum |F_applied| (N), :func:`thruster_peak`.
+- ``thruster_chatter_n``: mean over steps of sum_i |F_i(k) - F_i(k-1)| of the applied thrust
+  (N per step; the first step counts from 0 thrust), :func:`thruster_chatter`.
 - ``return``: sum of rewards.
 
 :func:`episode_metrics` returns a plain dict of floats, ints, None and nested dicts, ready for
@@ -103,6 +106,24 @@ def thruster_usage(thrust_n: FloatArray) -> float:
     return float(np.mean(np.abs(f).sum(axis=1)))
 
 
+def thruster_peak(thrust_n: FloatArray) -> float:
+    """Max over steps of the summed absolute thrust, sum_i |F_i| (N), of a (T, n_thr) array; NaN
+    for no step."""
+    f = np.asarray(thrust_n, dtype=np.float64)
+    if f.shape[0] == 0:
+        return math.nan
+    return float(np.max(np.abs(f).sum(axis=1)))
+
+
+def thruster_chatter(thrust_n: FloatArray) -> float:
+    """Mean over steps of sum_i |F_i(k) - F_i(k-1)| (N per step) of a (T, n_thr) array, the first
+    step measured from zero thrust; NaN for no step."""
+    f = np.asarray(thrust_n, dtype=np.float64)
+    if f.shape[0] == 0:
+        return math.nan
+    return float(np.mean(np.abs(np.diff(f, axis=0, prepend=np.zeros((1, f.shape[1])))).sum(axis=1)))
+
+
 def travel_direction(reference: FloatArray, error0: float) -> FloatArray:
     """Sign (+1/-1/0) of the direction of travel at each sample (see the module docstring)."""
     rate = np.sign(np.diff(reference, prepend=reference[:1]))
@@ -163,6 +184,8 @@ def episode_metrics(
         "return": record.episode_return,
         "thruster_usage_n": usage,
         "thruster_command_usage_n": usage_cmd,
+        "thruster_peak_n": thruster_peak(record.thrust_applied_n),
+        "thruster_chatter_n": thruster_chatter(record.thrust_applied_n),
         "channels": channels,
         "windows": {k: [float(a), float(b)] for k, (a, b) in all_windows.items()},
     }

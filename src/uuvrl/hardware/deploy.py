@@ -135,7 +135,8 @@ class ControllerAdapter:
 def deploy_controller(spec: str, vehicle: Vehicle, task: str, dt: float,
                       pid_reading: str = "newton") -> ControllerAdapter:
     """The ``uuvrl deploy --controller`` spec as a :class:`ControllerAdapter` for ``vehicle``:
-    ``pid`` (the paper's task PID at period ``dt``, s), ``FILE.onnx`` (with ``policy.json``
+    a named controller (``pid``: the paper's task PID at period ``dt``, s; ``lqr``, ``mpc``, ...:
+    :mod:`uuvrl.controllers.registry`), ``FILE.onnx`` (with ``policy.json``
     beside it) or a run folder (``actor.onnx`` + ``policy.json``; onnxruntime, no torch).
 
     Policies are loaded by :func:`uuvrl.experiments.evaluation.load_controller` (the one loader,
@@ -146,12 +147,14 @@ def deploy_controller(spec: str, vehicle: Vehicle, task: str, dt: float,
     (``docs/deploy.md``)."""
     loaded = load_controller(spec, backend="onnx")
     if loaded.controller is None or loaded.policy is None:
-        from uuvrl.controllers.pid import PIDController
+        from uuvrl.controllers.registry import build_controller, parse_spec
 
         act = actuated_thrusters(vehicle)
-        pid = PIDController.paper(task, vehicle, dt, reading=pid_reading,  # type: ignore[arg-type]
-                                  action_thrusters=act.tolist())
-        return ControllerAdapter(pid, act, vehicle.thrust_limit_n[act], vehicle.n_thrusters, None, "pid")
+        entry, _ = parse_spec(spec)
+        extra = {"reading": pid_reading} if entry.name == "pid" else {}
+        ctrl = build_controller(spec, vehicle, dt, task, act.tolist(), None, **extra)
+        return ControllerAdapter(ctrl, act, vehicle.thrust_limit_n[act], vehicle.n_thrusters, None,
+                                 entry.name)
     if loaded.task != task:
         raise ValueError(f"policy {spec} was trained for task {loaded.task!r}, not {task!r}")
     policy = loaded.policy

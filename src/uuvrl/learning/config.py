@@ -155,7 +155,8 @@ class TrainConfig:
 
     episodes: int = _f(400, "training episodes T (paper: 400 task 1, 200 task 2)")
     seed: int = _f(0, "seed of every random stream (python, numpy, torch, env, replay)")
-    expert: str = _f("paper", "IL-TD3 expert: the paper's PID for the task")
+    expert: str = _f("paper", "IL-TD3 expert: 'paper' (the paper's PID for the task) or a named "
+                     "controller: pid, pid-tuned, lqr, mpc (options as NAME:KEY=VALUE,...)")
     checkpoint_every: int = _f(10, "episodes between checkpoints (0 = only at the end)")
     torch_threads: int = _f(1, "torch.set_num_threads for this process")
     sim_threads: int = _f(

@@ -34,7 +34,7 @@ import numpy as np
 import torch
 
 import uuvrl  # noqa: F401  (registers the env ids)
-from uuvrl.controllers.base import batch_info
+from uuvrl.controllers.base import Controller, batch_info
 from uuvrl.controllers.pid import PIDController
 from uuvrl.learning import checkpoint as ckpt
 from uuvrl.learning import registry
@@ -78,11 +78,18 @@ def make_env(cfg: Config, **overrides: Any) -> gymnasium.Env:
     return gymnasium.make(cfg.env.env_id, **{**cfg.env.make_kwargs(), **overrides})
 
 
-def make_expert(env: gymnasium.Env, name: str) -> PIDController:
-    """The imitation expert: the paper's PID for the env's task at the env's dt."""
-    if name != "paper":
-        raise ValueError(f"train.expert {name!r} is not known; allowed: 'paper'")
-    return PIDController.for_env(env)
+def make_expert(env: gymnasium.Env, name: str) -> Controller:
+    """The imitation expert for the env's task at the env's dt: ``paper`` (= ``pid``, the paper's
+    PID) or any named controller of :mod:`uuvrl.controllers.registry` (``pid-tuned``, ``lqr``,
+    ``mpc``, with options as ``NAME:KEY=VALUE,...``)."""
+    from uuvrl.controllers.registry import controller_for_env, controller_names, is_controller_spec
+
+    if name == "paper":
+        return PIDController.for_env(env)
+    if not is_controller_spec(name):
+        raise ValueError(f"train.expert {name!r} is not known; allowed: 'paper' or one of "
+                         f"{controller_names()} (with options as NAME:KEY=VALUE,...)")
+    return controller_for_env(name, env)
 
 
 def make_lanes(obs_dim: int, act_dim: int, cfg: Config, seeds: Sequence[int]) -> SeedLanes:
@@ -139,7 +146,7 @@ class Lane:
     cfg: Config
     """The config of this seed's own run (``train.seed`` = seed, ``n_seeds`` 1)."""
     env: gymnasium.Env
-    expert: PIDController | None
+    expert: Controller | None
     run_dir: Path
     episodes: int = 0
     """Episodes completed (played on past ``train.episodes`` in a lockstep batch, unrecorded)."""
@@ -227,7 +234,7 @@ class Trainer:
         return self.lanes_state[0].env
 
     @property
-    def expert(self) -> PIDController | None:
+    def expert(self) -> Controller | None:
         return self.lanes_state[0].expert
 
     @property

@@ -192,6 +192,13 @@ def expand_grid(grid: Mapping[str, Any], root: str | Path = ".", src: str = "gri
     if not isinstance(baselines, list) or not all(isinstance(b, str) for b in baselines):
         raise GridError(f"{src}: 'baselines' must be a list of controllers (e.g. [pid]), got {baselines!r}")
     for ctrl in baselines:
+        if not Path(ctrl).exists() and Path(ctrl).suffix != ".onnx":
+            from uuvrl.controllers.registry import parse_spec
+
+            try:
+                parse_spec(ctrl)
+            except ValueError as err:
+                raise GridError(f"{src}: baselines: {err}") from None
         for task in sorted({s.task for s in specs}):
             mine = tuple(s for s in scen if scen_task[s] == SCENARIO_TASK[task])
             if mine:

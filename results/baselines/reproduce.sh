@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Regenerate results/baselines/ (docs/baselines.md): the tuned PID's gains, the comparison of the
+# classical controllers (and the IL-TD3 actors of results/paper, the only learned actors committed)
+# on the six paper scenarios,
+# and the compute per control step. One core (taskset), needs the baselines extra.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+UUVRL="${UUVRL:-.venv/bin/uuvrl}"
+PY="${PY:-.venv/bin/python}"
+OUT=results/baselines
+RUNS=results/paper/runs
+# 1. the tuned PID (writes src/uuvrl/data/pid_tuned.json, read by the 'pid-tuned' controller)
+taskset -c 1 "$UUVRL" tune-pid --trials 60 --seed 0 --scenarios 8
+# 2. the comparison: comparison.{json,md,png}, response_<scenario>.png
+taskset -c 1 "$UUVRL" baselines --out "$OUT" --learned "$RUNS"/task[12]_algorithm-il-td3_seed-[0-4]
+# 3. compute per control step on task 1, one core
+"$PY" benchmarks/controller_cost.py --cpu 1 --episodes 3 > "$OUT/controller_cost.md"
