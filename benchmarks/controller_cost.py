@@ -27,8 +27,9 @@ def main() -> None:
     ap.add_argument("--scenario", default="task1-normal")
     ap.add_argument("--episodes", type=int, default=1)
     ap.add_argument("--cpu", type=int, default=None, help="pin to this core")
-    ap.add_argument("--controllers", nargs="+", default=["pid", "lqr", "mpc", "mpc:solver=ipopt"])
+    ap.add_argument("--controllers", nargs="+", default=["pid", "pid-tuned", "lqr", "mpc"])
     ap.add_argument("--onnx", nargs="*", default=[str(DEFAULT_ONNX)] if DEFAULT_ONNX.exists() else [])
+    ap.add_argument("--no-header", action="store_true", help="rows only (to append to a table)")
     args = ap.parse_args()
     if args.cpu is not None:
         os.sched_setaffinity(0, {args.cpu})
@@ -43,7 +44,6 @@ def main() -> None:
     print("|---|---|---|---|---|")
     for spec in [*args.controllers, *args.onnx]:
         loaded = load_controller(spec, backend="onnx")
-        per = []
         _, m = evaluate(loaded, sc, args.episodes)
         per = [e["compute_ms"] for e in m["episodes"]]
         p50 = sum(e["p50"] for e in per) / len(per)
@@ -51,7 +51,7 @@ def main() -> None:
         mx = max(e["max"] for e in per)
         label = spec if loaded.policy is None else f"ONNX {Path(spec).parent.name or spec}"
         z = m["mean"]["channels"]["z"]["mae_window"]
-        print(f"| {label} | {p50:.4f} | {p99:.4f} | {mx:.3f} | {z:.4f} |", flush=True)
+        print(f"| {label} | {args.episodes} | {p50:.4f} | {p99:.4f} | {mx:.3f} | {z:.4f} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -105,7 +105,8 @@ def test_mpc_is_odin_only_with_a_clear_error() -> None:
 
 
 def test_registry_errors_list_the_choices() -> None:
-    with pytest.raises(ValueError, match=r"unknown controller 'lqg'; choose one of \['pid', 'pid-tuned', 'lqr', 'mpc'"):
+    choices = r"\['pid', 'pid-tuned', 'lqr', 'mpc'\]"
+    with pytest.raises(ValueError, match=rf"unknown controller 'lqg'; choose one of {choices}"):
         parse_spec("lqg")
     with pytest.raises(ValueError, match="has no option 'horizn'; options are"):
         parse_spec("mpc:horizn=3")
@@ -154,3 +155,14 @@ def test_pid_tuned_reads_the_committed_gains_and_tuning_runs_small() -> None:
     assert a == training_scenarios("depth-attitude", 4, seed=0) and a != b
     res = tune("depth-attitude", trials=2, seed=0, n_train=1, n_valid=1, n_steps=30)
     assert set(res["objective"]) == {"train_tuned", "train_paper", "validation_tuned", "validation_paper"}
+
+
+def test_train_expert_takes_any_named_controller() -> None:
+    pytest.importorskip("torch")
+    from uuvrl.learning.trainer import make_expert
+
+    env = paper_env()
+    assert isinstance(make_expert(env, "lqr"), LQRController)
+    assert make_expert(env, "paper").dt == pytest.approx(0.1)
+    with pytest.raises(ValueError, match=r"train.expert 'bogus' is not known; allowed: 'paper' or one of"):
+        make_expert(env, "bogus")

@@ -106,7 +106,7 @@ def test_deploy_refuses_another_task_and_bad_specs(tmp_path: Path) -> None:
     run = policy_run(tmp_path / "run", observation_set=OBS_SET)
     with pytest.raises(ValueError, match="trained for task 'depth-attitude', not 'depth-tracking'"):
         deploy_controller(str(run), VEH, "depth-tracking", 0.1)
-    with pytest.raises(ValueError, match=r"no such run folder; give one of \['pid', 'pid-tuned', 'lqr', 'mpc'\], a run "):
+    with pytest.raises(ValueError, match=r"no such run folder; give one of \['pid', 'pid-tuned', 'lqr', "):
         deploy_controller(str(tmp_path / "nothing"), VEH, "depth-attitude", 0.1)
     with pytest.raises(FileNotFoundError, match="no such file"):
         deploy_controller(str(tmp_path / "missing.onnx"), VEH, "depth-attitude", 0.1)

@@ -15,3 +15,5 @@ taskset -c 1 "$UUVRL" tune-pid --trials 60 --seed 0 --scenarios 8
 taskset -c 1 "$UUVRL" baselines --out "$OUT" --learned "$RUNS"/task[12]_algorithm-il-td3_seed-[0-4]
 # 3. compute per control step on task 1, one core
 "$PY" benchmarks/controller_cost.py --cpu 1 --episodes 3 > "$OUT/controller_cost.md"
+"$PY" benchmarks/controller_cost.py --cpu 1 --episodes 1 --controllers mpc:solver=ipopt --onnx --no-header \
+  >> "$OUT/controller_cost.md"

@@ -303,9 +303,11 @@ class MPCController:
             uk = U[k * na:(k + 1) * na]
             x = self.step_fn(x, uk, d, eff)
             w = ca.DM(self.wx * (self.w_last if k == H - 1 else 1.0))
-            f += ca.sumsqr(w * (x - xr[:, k])) + cfg.effort * ca.sumsqr(uk - ueq) + cfg.smoothness * ca.sumsqr(uk - prev)
+            f += (ca.sumsqr(w * (x - xr[:, k])) + cfg.effort * ca.sumsqr(uk - ueq)
+                  + cfg.smoothness * ca.sumsqr(uk - prev))
             prev = uk
-        return ca.nlpsol("mpc", "ipopt", {"x": U, "p": ca.vertcat(x0, ca.vec(xr), up, ueq, d, eff), "f": 0.5 * f}, {
+        nlp = {"x": U, "p": ca.vertcat(x0, ca.vec(xr), up, ueq, d, eff), "f": 0.5 * f}
+        return ca.nlpsol("mpc", "ipopt", nlp, {
             "print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes",
             "ipopt.max_iter": 10 * cfg.max_iter, "ipopt.tol": 1e-6, "ipopt.warm_start_init_point": "yes"})
 

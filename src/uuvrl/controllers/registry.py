@@ -83,7 +83,8 @@ def tuned_gains(task: str) -> dict[str, Any]:
         raise ValueError(f"controller 'pid-tuned': no uuvrl/data/{TUNED_FILE}; run uuvrl tune-pid") from None
     tasks = data.get("tasks", {})
     if task not in tasks:
-        raise ValueError(f"controller 'pid-tuned' has no gains for task {task!r}; tuned tasks: {sorted(tasks)}")
+        raise ValueError(f"controller 'pid-tuned' has no gains for task {task!r}; "
+                         f"tuned tasks: {sorted(tasks)}")
     return dict(tasks[task])
 
 

@@ -24,7 +24,8 @@ from uuvrl.experiments.evaluation import evaluate, load_controller
 from uuvrl.experiments.scenarios import PAPER_SCENARIOS, load_scenario
 from uuvrl.rollout import EpisodeRecord
 
-CLASSICAL: tuple[str, ...] = ("pid", "pid-tuned", "lqr", "lqr:fault_aware=true", "mpc", "mpc:fault_aware=true")
+CLASSICAL: tuple[str, ...] = ("pid", "pid-tuned", "lqr", "lqr:fault_aware=true", "mpc",
+                              "mpc:fault_aware=true")
 """The classical specs of the default comparison."""
 
 

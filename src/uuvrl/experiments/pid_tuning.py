@@ -91,7 +91,8 @@ def objective(config: PIDConfig, task: str, scenarios: Sequence[TrainingScenario
         pid = PIDController(base.vehicle, float(base.dt), config, base.actuated_thrusters)
         rec = run_episode(pid, env, seed=sc.seed)
         env.close()
-        vals.append(episode_objective(rec, float(np.sum(base.vehicle.thrust_limit_n[base.actuated_thrusters]))))
+        capacity = float(np.sum(base.vehicle.thrust_limit_n[base.actuated_thrusters]))
+        vals.append(episode_objective(rec, capacity))
     return float(np.mean(vals))
 
 
