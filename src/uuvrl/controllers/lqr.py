@@ -97,7 +97,7 @@ class LQRDesign:
     K: FloatArray
     """Gain (3, 6 + n_i): tau = tau_eq - K [x - x_eq; xi]."""
 
-    def closed_loop_eigenvalues(self) -> NDArray[np.complex128]:
+    def closed_loop_eigenvalues(self) -> NDArray[Any]:
         """Eigenvalues of ``Ad - Bd K`` (stable: all inside the unit circle)."""
         return np.linalg.eigvals(self.Ad - self.Bd @ self.K)
 
@@ -111,7 +111,7 @@ def linearise(vehicle: Vehicle, target: FloatArray, tau_rows: NDArray[np.intp],
     x0 = np.zeros(vehicle.n_state)
     x0[state_idx[:3]] = target
 
-    def f(x_loop: FloatArray, tau3: FloatArray) -> FloatArray:
+    def f(x_loop: Any, tau3: Any) -> Any:
         x = x0.copy()
         x[state_idx] = x_loop
         tau = np.zeros(vehicle.n_tau)
@@ -121,7 +121,7 @@ def linearise(vehicle: Vehicle, target: FloatArray, tau_rows: NDArray[np.intp],
     x_eq = x0[state_idx]
     f0 = f(x_eq, np.zeros(3))
     B = np.column_stack([(f(x_eq, e * 1.0) - f(x_eq, -e * 1.0)) / 2.0 for e in np.eye(3)])
-    tau_eq = -np.linalg.lstsq(B[3:], f0[3:], rcond=None)[0]
+    tau_eq = np.asarray(-np.linalg.lstsq(B[3:], f0[3:], rcond=None)[0], dtype=np.float64)
     if not with_a:
         return x_eq, tau_eq, np.zeros((6, 6)), B
     A = np.column_stack([(f(x_eq + e * eps, tau_eq) - f(x_eq - e * eps, tau_eq)) / (2 * eps)

@@ -88,11 +88,9 @@ class HeaveAttitudePlant:
     def pinv(self, eff: FloatArray) -> FloatArray:
         """Pseudo-inverse of ``E diag(eff)`` (n_act, 3), cached per efficiency vector."""
         key = np.round(eff, 12).tobytes()
-        hit = self._pinv.get(key)
-        if hit is None:
-            hit = np.linalg.pinv(self.layout * eff[None, :])
-            self._pinv[key] = hit
-        return hit
+        if key not in self._pinv:
+            self._pinv[key] = np.asarray(np.linalg.pinv(self.layout * eff[None, :]), dtype=np.float64)
+        return self._pinv[key]
 
     def allocate(self, tau: FloatArray, eff: FloatArray | None = None, priority: bool = True) -> FloatArray:
         """Commanded thrusts (N, n_act), N, for wanted (Z, K, M) (N, 3), with attitude priority and

@@ -41,6 +41,7 @@ from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.linalg import cho_factor, cho_solve
 
 from uuvrl.controllers.base import check_info
 from uuvrl.controllers.lqr import linearise
@@ -242,8 +243,9 @@ class MPCController:
         """Predicted states to track (H, 6): the set-point, moved on at its last rate (preview)."""
         H = self.horizon
         rate = np.zeros(3)
-        if self.config.preview and not restart and self.ref_last[i] is not None:
-            rate = (goal - self.ref_last[i]) / self.dt
+        last = self.ref_last[i]
+        if self.config.preview and not restart and last is not None:
+            rate = (goal - last) / self.dt
         self.ref_last[i] = goal.copy()
         steps = np.arange(1, H + 1)[:, None] * self.dt
         xr = np.zeros((H, 6))
@@ -268,14 +270,14 @@ class MPCController:
         """Residual vector r(u) of the cost |r|^2 and (``jac``) its Jacobian, condensed from the
         per-step sensitivities (x_k+1 = Phi(x_k, u_k): dx_k+1/du_j = A_k dx_k/du_j, B_k at j = k)."""
         cfg, na, H = self.config, self.n_act, self.horizon
-        X, A_all, B_all = self.rollout(x0, u.reshape(H, na).T, d, eff)
-        X = np.asarray(X).T  # (H, 6): x_1..x_H
+        X_dm, A_dm, B_dm = self.rollout(x0, u.reshape(H, na).T, d, eff)
+        X = np.asarray(X_dm).T  # (H, 6): x_1..x_H
         w = np.tile(self.wx, (H, 1))
         w[-1] *= self.w_last
         rx = w * (X - xr)
         Jx = np.empty((H, 6, self.n_u)) if jac else None
         if Jx is not None:
-            A_all, B_all = np.asarray(A_all), np.asarray(B_all)
+            A_all, B_all = np.asarray(A_dm), np.asarray(B_dm)
             S = np.zeros((6, self.n_u))
             for k in range(H):
                 S = A_all[:, 6 * k:6 * (k + 1)] @ S
@@ -352,8 +354,7 @@ def box_qp(H: FloatArray, g: FloatArray, lb: FloatArray, ub: FloatArray, max_ite
         step = np.zeros_like(x)
         Hf = H[np.ix_(free, free)]
         try:
-            L = np.linalg.cholesky(Hf)
-            step[free] = -np.linalg.solve(L.T, np.linalg.solve(L, grad[free]))
+            step[free] = -cho_solve(cho_factor(Hf, check_finite=False), grad[free], check_finite=False)
         except np.linalg.LinAlgError:
             step[free] = -grad[free] / np.maximum(np.diag(Hf), 1e-12)
         c0, alpha = cost(x), 1.0

@@ -60,6 +60,7 @@ def run_comparison(
             label = ld.label if ld.policy is None else learned_label(ld.label, ld.source)
             records, metrics = evaluate(ld, sc, episodes, seed, label)
             metrics["spec"] = spec
+            metrics["policy_run"] = ld.policy is not None
             results[sc.name][label] = metrics
             if ld.policy is None:  # response plots: the classical controllers
                 shown[sc.name].append(records[0])
@@ -105,27 +106,36 @@ def comparison_markdown(results: Mapping[str, Mapping[str, Any]]) -> str:
 
 
 def plot_comparison(results: Mapping[str, Mapping[str, Any]], path: str | Path | None = None) -> Any:
-    """Bars per scenario and controller: depth MAE, attitude MAE (task 1), mean Σ|F|, mean |ΔF|."""
+    """Bars per scenario and controller: depth MAE, attitude MAE (task 1), mean Σ|F|, mean |ΔF|,
+    compute per step (p50); classical controllers first, then learned ones."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     labels: list[str] = []
+    learned: set[str] = set()
     for by_label in results.values():
         labels += [lb for lb in by_label if lb not in labels]
+        learned |= {lb for lb, m in by_label.items() if m.get("policy_run", False)}
+    labels = [lb for lb in labels if lb not in learned] + [lb for lb in labels if lb in learned]
+    from matplotlib import colormaps
+
+    colours = colormaps["tab20"]
     panels = (("depth MAE [m]", lambda m: m["channels"]["z"]["mae_window"], True),
               ("roll + pitch MAE [rad]", lambda m: m["channels"]["phi"]["mae_window"]
                + m["channels"]["theta"]["mae_window"] if "phi" in m["channels"] else math.nan, True),
               ("mean Σ|F| [N]", lambda m: m["thruster_usage_n"], False),
-              ("mean |ΔF| per step [N]", lambda m: m["thruster_chatter_n"], True))
+              ("mean |ΔF| per step [N]", lambda m: m["thruster_chatter_n"], True),
+              ("compute per step, p50 [ms]", lambda m: m.get("compute_ms", {}).get("p50", math.nan), True))
     scen = list(results)
-    fig = Figure(figsize=(12, 9))
+    fig = Figure(figsize=(12, 11))
     FigureCanvasAgg(fig)
     axes = fig.subplots(len(panels), 1)
     width = 0.8 / max(1, len(labels))
     for ax, (title, fn, log) in zip(axes, panels):
         for k, lb in enumerate(labels):
             vals = [fn(results[s][lb]["mean"]) if lb in results[s] else math.nan for s in scen]
-            ax.bar(np.arange(len(scen)) + (k - (len(labels) - 1) / 2) * width, vals, width, label=lb)
+            ax.bar(np.arange(len(scen)) + (k - (len(labels) - 1) / 2) * width, vals, width, label=lb,
+                   color=colours(k % 20))
         ax.set_xticks(np.arange(len(scen)), scen, fontsize=8)
         ax.set_title(title, fontsize=10)
         if log:

@@ -230,14 +230,11 @@ class TimedController:
 
     def __init__(self, controller: Controller) -> None:
         self.controller = controller
+        self.dt: float = controller.dt
         self.seconds: list[float] = []
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self.controller, name)
-
-    @property
-    def dt(self) -> float:
-        return float(self.controller.dt)
 
     def reset(self, n_envs: int) -> None:
         self.controller.reset(n_envs)

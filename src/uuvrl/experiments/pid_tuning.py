@@ -87,7 +87,7 @@ def objective(config: PIDConfig, task: str, scenarios: Sequence[TrainingScenario
     vals = []
     for sc in scenarios:
         env = gym.make(env_id, **sc.options)
-        base = env.unwrapped
+        base: Any = env.unwrapped
         pid = PIDController(base.vehicle, float(base.dt), config, base.actuated_thrusters)
         rec = run_episode(pid, env, seed=sc.seed)
         env.close()
