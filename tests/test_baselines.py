@@ -166,3 +166,18 @@ def test_train_expert_takes_any_named_controller() -> None:
     assert make_expert(env, "paper").dt == pytest.approx(0.1)
     with pytest.raises(ValueError, match=r"train.expert 'bogus' is not known; allowed: 'paper' or one of"):
         make_expert(env, "bogus")
+
+
+def test_deploy_takes_named_controllers() -> None:
+    from uuvrl.hardware.deploy import deploy_controller
+
+    v = get_vehicle("bluerov2-heavy")
+    adapter = deploy_controller("lqr", v, "depth-attitude", 0.1)
+    adapter.reset()
+    x = np.zeros((1, v.n_state))
+    x[0, 2] = 1.0
+    thrust = adapter.thrust_n(np.zeros((1, 6)), {"state": x, "reference": np.array([[1.5, 0.0, 0.0]]),
+                                                "t": np.array([0.0])})
+    assert adapter.name == "lqr" and np.all(thrust[:4] == 0) and np.all(thrust[4:] < 0)  # go down
+    with pytest.raises(ValueError, match="use 'lqr' or 'pid' there"):
+        deploy_controller("mpc", v, "depth-attitude", 0.1)
