@@ -17,3 +17,13 @@ taskset -c 1 "$UUVRL" baselines --out "$OUT" --learned "$RUNS"/task[12]_algorith
 "$PY" benchmarks/controller_cost.py --cpu 1 --episodes 3 > "$OUT/controller_cost.md"
 "$PY" benchmarks/controller_cost.py --cpu 1 --episodes 1 --controllers mpc:solver=ipopt --onnx --no-header \
   >> "$OUT/controller_cost.md"
+# 4. behaviour cloning from the MPC against BC from the paper's PID: IL-TD3's imitation phase only
+#    (100 episodes, 59,401 expert steps, RL never starts since m_min = 60,000), task 1, seed 0
+for e in paper mpc; do
+  name=$([ "$e" = paper ] && echo bc-from-pid || echo bc-from-mpc)
+  taskset -c 1 "$UUVRL" train configs/paper/task1-il-td3.yaml --episodes 100 --set train.expert=$e \
+    --set train.progress_bar=false --set train.tensorboard=false --set train.checkpoint_every=0 \
+    --out "$OUT/bc-expert/$name"
+done
+taskset -c 1 "$UUVRL" baselines --controllers pid mpc --scenarios task1-normal task1-current task1-fault \
+  --learned "$OUT/bc-expert/bc-from-pid" "$OUT/bc-expert/bc-from-mpc" --out "$OUT/bc-expert"
