@@ -181,3 +181,15 @@ def test_deploy_takes_named_controllers() -> None:
     assert adapter.name == "lqr" and np.all(thrust[:4] == 0) and np.all(thrust[4:] < 0)  # go down
     with pytest.raises(ValueError, match="use 'lqr' or 'pid' there"):
         deploy_controller("mpc", v, "depth-attitude", 0.1)
+
+
+@pytest.mark.parametrize(("spec", "message"), [
+    ("lqr:x_max=3", "LQR x_max must be 6 finite numbers > 0"),
+    ("lqr:integral=z", "LQR integral must be a list of channels"),
+    ("lqr:fault_aware=maybe", "LQR fault_aware must be true or false"),
+    ("lqr:effort=-1", "LQR effort must be a finite number > 0"),
+    ("pid:reading=volts", "PID reading 'volts' is not one of"),
+])
+def test_bad_settings_get_clear_errors(spec: str, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        build_controller(spec, ODIN, 0.1, "depth-attitude")

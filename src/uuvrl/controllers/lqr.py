@@ -68,13 +68,20 @@ class LQRConfig:
     back until the 1 rad start attitude is corrected, docs/baselines.md)."""
 
     def __post_init__(self) -> None:
+        for flag in ('fault_aware', 'attitude_priority'):
+            if not isinstance(getattr(self, flag), bool):
+                raise ValueError(f"LQR {flag} must be true or false, got {getattr(self, flag)!r}")
+        if not isinstance(self.integral, tuple | list):
+            raise ValueError(f"LQR integral must be a list of channels from {list(CHANNELS)}, "
+                             f"got {self.integral!r}")
         bad = [c for c in self.integral if c not in CHANNELS]
         if bad:
             raise ValueError(f"LQR integral channels {bad} are not among {list(CHANNELS)}")
         for name in ("x_max", "xi_max", "integral_zone"):
             values = getattr(self, name)
             want = 6 if name == "x_max" else 3
-            if len(values) != want or not all(math.isfinite(v) and v > 0 for v in values):
+            if (not isinstance(values, tuple | list) or len(values) != want
+                    or not all(isinstance(v, int | float) and math.isfinite(v) and v > 0 for v in values)):
                 raise ValueError(f"LQR {name} must be {want} finite numbers > 0, got {values!r}")
         if not (math.isfinite(self.effort) and self.effort > 0):
             raise ValueError(f"LQR effort must be a finite number > 0, got {self.effort!r}")

@@ -86,18 +86,22 @@ class MPCConfig:
     reference); False: hold it constant."""
 
     def __post_init__(self) -> None:
+        for flag in ('fault_aware', 'preview'):
+            if not isinstance(getattr(self, flag), bool):
+                raise ValueError(f"MPC {flag} must be true or false, got {getattr(self, flag)!r}")
         if self.solver not in SOLVERS:
             raise ValueError(f"MPC solver {self.solver!r} is not one of {list(SOLVERS)}")
         if self.horizon is not None and (isinstance(self.horizon, bool) or not isinstance(self.horizon, int)
                                          or self.horizon < 1):
             raise ValueError(f"MPC horizon must be an integer >= 1, got {self.horizon!r}")
-        if len(self.x_scale) != 6 or not all(math.isfinite(v) and v > 0 for v in self.x_scale):
+        if (not isinstance(self.x_scale, tuple | list) or len(self.x_scale) != 6
+                or not all(isinstance(v, int | float) and math.isfinite(v) and v > 0 for v in self.x_scale)):
             raise ValueError(f"MPC x_scale must be 6 finite numbers > 0, got {self.x_scale!r}")
         for name in ("effort", "smoothness", "terminal_weight", "levenberg"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"MPC {name} must be a finite number >= 0, got {v!r}")
-        if not (0 <= self.disturbance_gain <= 1):
+        if not (isinstance(self.disturbance_gain, int | float) and 0 <= self.disturbance_gain <= 1):
             raise ValueError(f"MPC disturbance_gain must be in [0, 1], got {self.disturbance_gain!r}")
         if isinstance(self.max_iter, bool) or not isinstance(self.max_iter, int) or self.max_iter < 1:
             raise ValueError(f"MPC max_iter must be an integer >= 1, got {self.max_iter!r}")
