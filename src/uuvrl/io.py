@@ -87,6 +87,23 @@ def atomic_write_text(path: str | Path, text: str) -> None:
         raise
 
 
+def read_json(path: str | Path, error: type[ValueError] = FileFormatError) -> Any:
+    """The data of a JSON file. A missing file raises FileNotFoundError; a folder, a file that is
+    not UTF-8 text or not valid JSON raises ``error`` (a ValueError) naming the file and, for
+    JSON, the line and column."""
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"no such file: {p}")
+    if not p.is_file():
+        raise error(f"{p}: is a folder, not a JSON file")
+    try:
+        return json.loads(p.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise error(f"{p}: not a UTF-8 text file") from None
+    except json.JSONDecodeError as err:
+        raise error(f"{p}: not valid JSON ({err.msg} at line {err.lineno}, column {err.colno})") from None
+
+
 def write_json(path: str | Path, data: Any) -> None:
     """Write ``data`` as indented JSON, atomically; numpy arrays and scalars become lists/numbers."""
     atomic_write_text(path, json.dumps(data, indent=2, default=_json_default) + "\n")

@@ -23,14 +23,13 @@ The keys after ``onnx`` are optional; other keys are kept as :attr:`PolicyFile.e
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import InitVar, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from uuvrl.io import FileFormatError, write_json
+from uuvrl.io import FileFormatError, read_json, write_json
 
 POLICY_FILE = "policy.json"
 """The file's name inside a run (or deployment) folder."""
@@ -322,14 +321,7 @@ def read_policy_file(path: str | Path) -> PolicyFile:
     p = policy_path(path)
     if not p.is_file():
         raise FileNotFoundError(f"no policy.json at {p}")
-    try:
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as err:
-        raise PolicyFileError(f"{p}: not valid JSON ({err.msg} at line {err.lineno}, column {err.colno})"
-                              ) from None
-    except UnicodeDecodeError:
-        raise PolicyFileError(f"{p}: not a UTF-8 text file") from None
-    return PolicyFile.from_dict(data, p)
+    return PolicyFile.from_dict(read_json(p, PolicyFileError), p)
 
 
 def write_policy_file(policy: PolicyFile, path: str | Path) -> Path:

@@ -10,12 +10,12 @@ and costs come from the learner registry (:mod:`uuvrl.learning.registry`).
 from __future__ import annotations
 
 import dataclasses
-import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from uuvrl.io import read_json
 from uuvrl.learning import registry
 from uuvrl.tasks.ids import TASK_SPECS
 
@@ -109,10 +109,7 @@ def settings_of(out_dir: str | Path) -> tuple[CampaignSettings, str]:
     path = Path(out_dir) / CAMPAIGN_FILE
     if not path.exists():
         raise FileNotFoundError(f"{out_dir} holds no {CAMPAIGN_FILE}: not a uuvrl reproduce folder")
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as err:
-        raise ValueError(f"{path}: not valid JSON ({err.msg} at line {err.lineno})") from None
+    data = read_json(path)
     if not isinstance(data, Mapping) or not isinstance(data.get("settings"), Mapping):
         raise ValueError(f"{path}: expected an object with a 'settings' object")
     return CampaignSettings.from_dict(data["settings"]), str(data.get("command", ""))

@@ -30,6 +30,7 @@ from uuvrl.experiments.scenarios import load_scenario
 from uuvrl.experiments.sweep.spec import RunSpec, as_spec
 from uuvrl.experiments.timeseries import FILE_NAME as TIMESERIES_FILE
 from uuvrl.experiments.timeseries import write_timeseries
+from uuvrl.io import read_json as io_read_json
 from uuvrl.io import write_json
 from uuvrl.learning.config import Config, config_to_dict
 
@@ -45,8 +46,8 @@ def run_dir_of(spec: RunSpec, out_dir: str | Path) -> Path:
 
 
 def read_json(path: Path) -> Any:
-    """A JSON file's data."""
-    return json.loads(path.read_text(encoding="utf-8"))
+    """A JSON file's data (:func:`uuvrl.io.read_json`: errors name the file)."""
+    return io_read_json(path)
 
 
 def completed_result(spec: RunSpec, out_dir: str | Path) -> dict[str, Any] | None:
