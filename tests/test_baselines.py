@@ -193,3 +193,24 @@ def test_deploy_takes_named_controllers() -> None:
 def test_bad_settings_get_clear_errors(spec: str, message: str) -> None:
     with pytest.raises(ValueError, match=message):
         build_controller(spec, ODIN, 0.1, "depth-attitude")
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_box_qp_reaches_the_minimum_of_scipy_bounded_least_squares(seed: int) -> None:
+    """The MPC's Gauss-Newton step: min |J x + r|^2 + lm |x|^2 within bounds, against scipy's
+    bounded least squares (an independent solver), with many bounds active."""
+    from scipy.optimize import lsq_linear
+
+    from uuvrl.controllers.mpc import box_qp
+
+    rng = np.random.default_rng(seed)
+    jac, r, lm = rng.normal(size=(120, 40)), rng.normal(size=120) * 10, 1e-3
+    u = rng.uniform(-1, 1, 40)
+    lb, ub = -1 - u, 1 - u
+    x = box_qp(jac.T @ jac + lm * np.eye(40), jac.T @ r, lb, ub)
+    ref = lsq_linear(np.vstack([jac, np.sqrt(lm) * np.eye(40)]), -np.concatenate([r, np.zeros(40)]),
+                     bounds=(lb, ub), method="bvls").x
+    assert np.all(x >= lb - 1e-12) and np.all(x <= ub + 1e-12)
+    at_bounds = np.sum((np.abs(ref - lb) < 1e-9) | (np.abs(ref - ub) < 1e-9))
+    assert at_bounds >= 5  # the bounds matter in this problem
+    np.testing.assert_allclose(x, ref, atol=1e-6)

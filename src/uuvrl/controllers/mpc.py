@@ -23,10 +23,10 @@ Problem solved at each control step (single shooting over the heave-thruster com
 
 Solver (``solver``): ``gauss-newton`` (default) is real-time-iteration SQP: the cost is a sum of
 squares ``|r(u)|^2``, each iteration solves the box-constrained Gauss-Newton QP
-``min |r + J du|^2 + lm |du|^2`` with :func:`box_qp` (projected Newton on the 80 variables of
-task 1: 0.35 ms here, where scipy's ``lsq_linear(method="bvls")`` reaches the same minimum in
-9.6 ms and CasADi's ``qrqp`` took ~25 ms, docs/baselines.md), at most ``max_iter`` iterations
-per step (default 2) from the shifted previous solution. It needs no Hessian of the
+``min |r + J du|^2 + lm |du|^2`` with :func:`box_qp` (projected Newton; it reaches the minimum
+of scipy's ``lsq_linear(method="bvls")``, tests/test_baselines.py, an order of magnitude faster
+on task 1's 80 variables, and CasADi's ``qrqp`` was slower still, docs/baselines.md), at most
+``max_iter`` iterations per step (default 2) from the shifted previous solution. It needs no Hessian of the
 dynamics and has a bounded cost per step, which is what a 10 ms budget at 10 Hz asks for.
 ``ipopt`` solves the same NLP to convergence with IPOPT (exact Hessian, warm start), for
 checking the Gauss-Newton answer; it is several times slower.
