@@ -30,7 +30,7 @@ def test_report_does_not_import_the_campaign_runner() -> None:
     report = SRC / "uuvrl/experiments/report.py"
     assert "uuvrl.experiments.campaign" not in imports(report)
     shared = SRC / "uuvrl/experiments/campaign_file.py"
-    assert imports(shared) <= {"uuvrl.tasks.ids", "uuvrl.learning"}
+    assert imports(shared) <= {"uuvrl.io", "uuvrl.tasks.ids", "uuvrl.learning"}
 
 
 def test_policy_file_and_controllers_import_without_learning_or_experiments() -> None:
