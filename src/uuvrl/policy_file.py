@@ -19,6 +19,12 @@ The file (format ``uuvrl-policy-1``) is a JSON object::
      "episodes": 400, "env_steps": 235760, "seed": 0}
 
 The keys after ``onnx`` are optional; other keys are kept as :attr:`PolicyFile.extra`.
+
+A residual policy (``uuvrl.learning.residual``) adds ``"residual": {"base": "pid", "scale": 0.3,
+"pid_reading": "normalized", "mapping": RESIDUAL_MAPPING}``: its ONNX graph is then a correction,
+not a controller, and the action is ``clip(pid_action + scale * thrust_n / thrust_limit_n, -1, 1)``
+with the paper's PID of the task (:class:`uuvrl.controllers.residual.ResidualController`). Files
+without the key are plain policies, as before.
 """
 
 from __future__ import annotations
@@ -39,8 +45,12 @@ POLICY_FORMAT = "uuvrl-policy-1"
 ACTION_RANGE = (-1.0, 1.0)
 ACTION_MAPPING = "thrust_n = action * thrust_limit_n"
 OBSERVATION_DTYPE = "float32"
+RESIDUAL_BASES = ("pid",)
+"""Controllers a residual policy can correct (``residual.base``)."""
+RESIDUAL_MAPPING = "action = clip(pid_action + scale * thrust_n / thrust_limit_n, -1, 1)"
 
-_OPTIONAL_KEYS = ("observation_set", "vehicle", "actuated_thrusters", "episodes", "env_steps", "seed")
+_OPTIONAL_KEYS = ("observation_set", "vehicle", "actuated_thrusters", "episodes", "env_steps", "seed",
+                  "residual")
 _KNOWN_KEYS = ("format", "algorithm", "task", "env_id", "env_options", "dt_s", "observation", "action",
                "onnx", *_OPTIONAL_KEYS)
 
@@ -86,6 +96,11 @@ class PolicyFile:
     """Training env steps behind the policy."""
     seed: int | None = None
     """Training seed."""
+    residual: Mapping[str, Any] | None = None
+    """A residual policy's base controller (``residual`` key): ``base`` (``"pid"``, the paper's
+    PID of :attr:`task` at :attr:`dt_s` on :attr:`vehicle`), ``scale`` (> 0: the residual's bound
+    in action units), ``pid_reading`` (the PID's reading, optional) and ``mapping`` (the formula,
+    for the reader). None: a plain policy whose graph is the whole controller."""
     onnx_file: str = "actor.onnx"
     """The ONNX graph's file name, beside ``policy.json``."""
     onnx_input: str = "obs"
@@ -161,7 +176,9 @@ class PolicyFile:
         }
         for key in _OPTIONAL_KEYS:
             value = getattr(self, key)
-            if value is not None:
+            if isinstance(value, Mapping):
+                out[key] = dict(value)
+            elif value is not None:
                 out[key] = list(value) if isinstance(value, tuple) else value
         out.update(self.extra)
         return out
@@ -220,6 +237,7 @@ class PolicyFile:
             "episodes": data.get("episodes"),
             "env_steps": data.get("env_steps"),
             "seed": data.get("seed"),
+            "residual": data.get("residual"),
             "onnx_file": onnx.get("file", "actor.onnx"),
             "onnx_input": onnx.get("input", "obs"),
             "onnx_output": onnx.get("output", "thrust_n"),
@@ -291,11 +309,34 @@ class PolicyFile:
             if len(act) != len(self.thruster_names) or len(set(act)) != len(act):
                 raise fail("actuated_thrusters", f"{list(act)} must name each of the "
                            f"{len(self.thruster_names)} thrusters {list(self.thruster_names)} once")
+        if self.residual is not None:
+            self._check_residual(fail)
         if not isinstance(self.extra, Mapping):
             raise fail("extra", f"must be a mapping, got {type(self.extra).__name__}")
         clash = sorted(set(self.extra) & set(_KNOWN_KEYS))
         if clash:
             raise fail(clash[0], "is a field of its own, not an extra key")
+
+    def _check_residual(self, fail: Any) -> None:
+        res = self.residual
+        if not isinstance(res, Mapping):
+            raise fail("residual", f"must be an object, got {type(res).__name__}")
+        base = res.get("base")
+        if base not in RESIDUAL_BASES:
+            raise fail("residual.base", f"must be one of {list(RESIDUAL_BASES)}, got {base!r}")
+        scale = res.get("scale")
+        if not _is_number(scale) or not (math.isfinite(scale) and scale > 0):
+            raise fail("residual.scale", f"must be a finite number > 0, got {scale!r}")
+        reading = res.get("pid_reading")
+        if reading is not None and (not isinstance(reading, str) or not reading):
+            raise fail("residual.pid_reading", f"must be a non-empty string, got {reading!r}")
+        if self.vehicle is None:
+            raise fail("vehicle", "is needed by a residual policy (its PID is built for the vehicle)")
+
+    @property
+    def residual_scale(self) -> float | None:
+        """``residual.scale`` of a residual policy; None for a plain one."""
+        return None if self.residual is None else float(self.residual["scale"])
 
 
 def _is_number(v: Any) -> bool:

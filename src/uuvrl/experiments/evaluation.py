@@ -66,6 +66,10 @@ def load_controller(spec: str | Path, backend: Backend = "auto") -> LoadedContro
     """``pid``, a training run folder (``actor.safetensors``/``actor.onnx`` + ``policy.json``) or an
     ``.onnx`` file with its ``policy.json`` beside it.
 
+    A residual policy (``policy.json`` with a ``residual`` entry, :mod:`uuvrl.learning.residual`)
+    loads as :class:`~uuvrl.controllers.residual.ResidualController`: the PID the file names plus
+    ``scale`` times the actor, so it evaluates and deploys as the controller it was trained as.
+
     The observation layout is decided here, once: the set ``policy.json`` names
     (:attr:`~uuvrl.policy_file.PolicyFile.observation_set`, else the task's default), checked
     against the file's observation names."""
@@ -87,6 +91,10 @@ def load_controller(spec: str | Path, backend: Backend = "auto") -> LoadedContro
         raise ValueError(f"--controller {text!r}: give 'pid', a run folder or an .onnx file")
     task = policy_task(policy)
     observation = policy_observation(policy, task)
+    if policy.residual is not None:  # the actor is a correction: add the PID it corrects
+        from uuvrl.controllers.residual import residual_controller
+
+        ctrl = residual_controller(policy, ctrl, task)
     env_options = {"task": task, "observation": observation, "dt": policy.dt_s}
     return LoadedController(ctrl, policy.algorithm.upper(), env_options, str(path), policy)
 

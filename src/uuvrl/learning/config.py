@@ -101,6 +101,10 @@ class AlgoConfig:
     bc_iterations: int = _f(10, "BC gradient steps per episode (paper's T = 10)")
     bc_lr: float = _f(1e-3, "BC Adam learning rate lambda")
     bc_l2_coef: float = _f(1e-4, "coefficient c of c*||theta||^2 in eq. 13 (paper literal 0.5)")
+    residual_scale: float = _f(
+        0.3, "residual-td3: bound of the learned correction, action = clip(PID + scale * actor, -1, 1) "
+        "(action units; docs/learning.md)"
+    )
     def __post_init__(self) -> None:
         from uuvrl.learning import registry  # the learners' own checks (e.g. DDPG's switches)
 

@@ -111,8 +111,9 @@ def policy_metadata(
     """The ``policy.json`` record of a trained actor, as a JSON-ready dict (validated by
     :class:`~uuvrl.policy_file.PolicyFile`). ``extra`` holds the optional fields
     (``observation_set``, ``vehicle``, ``actuated_thrusters``, ``episodes``, ``env_steps``,
-    ``seed``) and any further keys."""
-    known = {"observation_set", "vehicle", "actuated_thrusters", "episodes", "env_steps", "seed"}
+    ``seed``, ``residual``) and any further keys."""
+    known = {"observation_set", "vehicle", "actuated_thrusters", "episodes", "env_steps", "seed",
+             "residual"}
     more = dict(extra or {})
     fields = {k: more.pop(k) for k in list(more) if k in known}
     policy = PolicyFile(

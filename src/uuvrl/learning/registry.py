@@ -26,11 +26,14 @@ from importlib import metadata
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    import gymnasium
+
     from uuvrl.learning.config import AlgoConfig, Config
     from uuvrl.learning.protocol import Learner, SeedLanes
 
 BUILTIN_MODULES: tuple[str, ...] = (
     "uuvrl.learning.il_td3", "uuvrl.learning.td3", "uuvrl.learning.ddpg", "uuvrl.learning.seeds",
+    "uuvrl.learning.residual",
 )
 """Modules that register the learners shipped with uuvrl (first look-up imports them)."""
 ENTRY_POINT_GROUP = "uuvrl.learners"
@@ -66,6 +69,12 @@ class LearnerSpec:
     """Order of long campaigns: learners of higher rank start first, so workers end together."""
     presets: tuple[str, ...] = field(default=())
     """Config files (relative to the repository's ``configs/``) that run this learner."""
+    wrap_env: Callable[[gymnasium.Env, Config], gymnasium.Env] | None = None
+    """The env the learner acts in, made from the training env (None: that env itself). The
+    residual learner puts the PID in the loop there, so its actions are corrections."""
+    policy_fields: Callable[[gymnasium.Env, Config], dict[str, Any]] | None = None
+    """Extra ``policy.json`` fields of the exported actor, from the (wrapped) training env and the
+    run's config (the residual learner: ``residual``, what to add the actor to)."""
 
 
 class LearnerUnavailable(ValueError):

@@ -58,7 +58,8 @@ from uuvrl.learning.run_folder import (
 )
 
 __all__ = ["CHECKPOINT_FILE", "EpisodeEnd", "ProgressRow", "Trainer", "episode_seed", "evaluate_actor",
-           "export_run", "make_env", "make_expert", "make_lanes", "read_run_config"]
+           "export_run", "make_env", "make_expert", "make_lanes", "make_learner_env",
+           "read_run_config"]
 
 RESUMABLE_KEYS = (
     "train.episodes", "train.checkpoint_every", "train.progress_bar", "train.tensorboard",
@@ -76,6 +77,14 @@ def episode_seed(seed: int, episode: int) -> int:
 def make_env(cfg: Config, **overrides: Any) -> gymnasium.Env:
     """The training env of ``cfg`` (``overrides`` replace env options, e.g. scenario)."""
     return gymnasium.make(cfg.env.env_id, **{**cfg.env.make_kwargs(), **overrides})
+
+
+def make_learner_env(cfg: Config, **overrides: Any) -> gymnasium.Env:
+    """The env the learner of ``algo.name`` acts in: :func:`make_env`, wrapped by the learner's
+    ``LearnerSpec.wrap_env`` where it has one (the residual learner's PID in the loop)."""
+    env = make_env(cfg, **overrides)
+    wrap = registry.get(cfg.algo.name).wrap_env
+    return wrap(env, cfg) if wrap is not None else env
 
 
 def make_expert(env: gymnasium.Env, name: str) -> PIDController:
@@ -100,13 +109,15 @@ def make_lanes(obs_dim: int, act_dim: int, cfg: Config, seeds: Sequence[int]) ->
 
 def export_run(actor: torch.nn.Module, env: gymnasium.Env, cfg: Config, run_dir: Path, episodes: int,
                env_steps: int) -> None:
-    """Write actor.safetensors, actor.onnx (thrust in N) and policy.json into ``run_dir``."""
+    """Write actor.safetensors, actor.onnx (thrust in N) and policy.json into ``run_dir`` (with
+    the learner's ``LearnerSpec.policy_fields`` for ``env``, the env it acted in)."""
     u: Any = env.unwrapped
     actuated = np.asarray(u.actuated_thrusters)
     thrust_limit_n = np.asarray(u.vehicle.thrust_limit_n, dtype=np.float64)[actuated]
     save_actor(actor, run_dir / "actor.safetensors")  # type: ignore[arg-type]
     export_onnx(actor, thrust_limit_n, run_dir / "actor.onnx")  # type: ignore[arg-type]
     engine = u.engine
+    fields = registry.get(cfg.algo.name).policy_fields
     meta = policy_metadata(
         observation_names=engine.observation_names,
         thruster_names=[u.vehicle.thruster_names[i] for i in actuated],
@@ -115,7 +126,8 @@ def export_run(actor: torch.nn.Module, env: gymnasium.Env, cfg: Config, run_dir:
         algorithm=cfg.algo.name,
         extra={"observation_set": engine.observation, "vehicle": u.vehicle.name,
                "actuated_thrusters": [int(i) + 1 for i in actuated],
-               "episodes": episodes, "env_steps": env_steps, "seed": cfg.train.seed},
+               "episodes": episodes, "env_steps": env_steps, "seed": cfg.train.seed,
+               **(fields(env, cfg) if fields is not None else {})},
     )
     write_policy_json(meta, run_dir / "policy.json")
 
@@ -195,10 +207,10 @@ class Trainer:
         torch.manual_seed(seed)
         self.lanes_state: list[Lane] = []
         for s, d in zip(seeds, dirs):
-            env = make_env(cfg)
-            expert = make_expert(env, cfg.train.expert) if self.spec.expert_phases else None
             own = cfg if n == 1 else dataclasses.replace(
                 cfg, train=dataclasses.replace(cfg.train, seed=s, n_seeds=1))
+            env = make_learner_env(own)
+            expert = make_expert(env, cfg.train.expert) if self.spec.expert_phases else None
             self.lanes_state.append(Lane(s, own, env, expert, d))
         env0 = self.lanes_state[0].env
         self.obs_dim = int(np.prod(env0.observation_space.shape or (1,)))
@@ -432,8 +444,8 @@ class Trainer:
 def evaluate_actor(actor: torch.nn.Module, cfg: Config, episodes: int = 1, seed: int = 10_000,
                    **env_overrides: Any) -> float:
     """Mean undiscounted return of the deterministic actor over ``episodes`` (env options of
-    ``cfg`` with ``env_overrides``)."""
-    env = make_env(cfg, **env_overrides)
+    ``cfg`` with ``env_overrides``; the env the learner acts in, :func:`make_learner_env`)."""
+    env = make_learner_env(cfg, **env_overrides)
     total = 0.0
     for k in range(episodes):
         obs, _ = env.reset(seed=seed + k)

@@ -1,0 +1,165 @@
+"""Residual TD3 (``residual-td3``): TD3 learning a bounded correction on top of the paper's PID.
+
+The action sent to the thrusters is ``clip(PID(obs, info) + scale * u, -1, 1)`` with
+``u = tanh(MLP(obs))`` in [-1, 1] the actor's output and ``scale = algo.residual_scale`` (default
+0.3 in normalised action units, 18 N on ODIN). The actor's last layer starts at zero (weights and
+bias), so ``u = 0`` and the untrained controller IS the PID: the first learning episode is the
+PID plus exploration noise, and learning can only move away from it by what it finds better.
+
+Design (how the PID and TD3 meet):
+
+- **The PID is part of the env the learner acts in.** :class:`ResidualPIDEnv` wraps the training
+  env: its action is the residual ``u``; at each step it asks its own PID for the base action
+  (from the true ``info``: state, reference, time, exactly as the PID expert and the PID baseline
+  see it), adds ``scale * u`` and clips (:func:`uuvrl.controllers.residual.residual_action`, the
+  formula evaluation uses too). The learner is then plain TD3 on that env, unchanged, fast path
+  and stacked seed batch included; the loop's protocol stays ``act(obs)``, and the replay buffer
+  holds ``(s, u, r, s')``.
+- **The critic learns Q(s, u) of the residual**, not of the total action. With total actions
+  stored, the TD3 target ``Q'(s', clip(PID(s') + scale (pi'(s') + noise)))`` and the actor loss
+  ``Q(s, clip(PID(s) + scale pi(s)))`` need the PID's action at every stored s and s' (two more
+  replay columns, and the PID's action depends on its integrator, which the observation does not
+  hold, so it cannot be recomputed from s'); and the clip would cut the actor's gradient wherever
+  the PID saturates (often, in task 1's transients). Storing ``u`` makes the target policy just
+  ``pi'(s')``: the PID's part of the next action is the env's business, like the plant's. The
+  price is the same in both readings: the PID's integral is state the policy does not observe.
+  This is also the set-up measured with Stable-Baselines3 (a PID-in-the-loop wrapper) before
+  this module.
+- **Noise acts on the residual**: exploration noise (``algo.exploration_noise``) and target
+  smoothing (``algo.policy_noise``, ``algo.noise_clip``) are in the actor's units, so a noise
+  of 0.1 is 0.1 * scale in action units. The warm-up (``algo.warmup_steps``) draws ``u``
+  uniformly in [-1, 1]: the PID plus a uniform correction within +/- scale.
+- **Export**: ``actor.onnx`` / ``actor.safetensors`` hold the residual actor (``u``); the run's
+  ``policy.json`` records ``"residual": {"base": "pid", "scale": ..., "pid_reading": ...}``, and
+  :func:`uuvrl.experiments.evaluation.load_controller` loads the run as
+  :class:`~uuvrl.controllers.residual.ResidualController` (PID + scale * actor), so
+  ``uuvrl evaluate --controller RUN`` and ``uuvrl deploy`` run the controller that was trained.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any, SupportsFloat
+
+import gymnasium
+import numpy as np
+import torch
+
+from uuvrl.controllers.base import batch_info
+from uuvrl.controllers.pid import PIDController
+from uuvrl.controllers.residual import residual_action
+from uuvrl.learning import registry
+from uuvrl.learning.config import AlgoConfig, Config, SpeedConfig
+from uuvrl.learning.networks import Actor
+from uuvrl.learning.seeds import SeedBatchAgent
+from uuvrl.learning.td3 import TD3Agent, warmup_steps
+from uuvrl.policy_file import RESIDUAL_MAPPING
+
+
+class ResidualPIDEnv(gymnasium.Wrapper):  # type: ignore[type-arg]
+    """The training env with the paper's PID in the loop: ``step(u)`` sends
+    ``clip(PID(obs, info) + scale * u, -1, 1)`` to the wrapped env (observations, rewards and
+    infos unchanged). :attr:`last_base` and :attr:`last_action` are the PID's and the sent
+    action of the last step."""
+
+    def __init__(self, env: gymnasium.Env, scale: float, pid: PIDController | None = None) -> None:  # type: ignore[type-arg]
+        super().__init__(env)
+        if not (math.isfinite(scale) and scale > 0):
+            raise ValueError(f"residual scale must be a finite number > 0, got {scale!r}")
+        self.scale = float(scale)
+        self.pid = pid if pid is not None else PIDController.for_env(env)
+        self._obs: Any = None
+        self._info: Any = None
+        self.last_base: np.ndarray | None = None
+        self.last_action: np.ndarray | None = None
+
+    def reset(self, *, seed: int | None = None,
+              options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
+        obs, info = self.env.reset(seed=seed, options=options)
+        self.pid.reset(1)
+        self._obs, self._info = obs, info
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        if self._info is None:
+            raise RuntimeError("ResidualPIDEnv.step before reset")
+        base = self.pid.act(np.asarray(self._obs)[None], batch_info(self._info))[0]
+        total = residual_action(base, action, self.scale)
+        obs, reward, terminated, truncated, info = self.env.step(total)
+        self.last_base, self.last_action = base, total
+        self._obs, self._info = obs, info
+        return obs, reward, terminated, truncated, info
+
+
+def zero_last_layer(actor: Actor) -> None:
+    """Weights and bias of the actor's output layer to 0: its output is tanh(0) = 0."""
+    last = [m for m in actor.net if isinstance(m, torch.nn.Linear)][-1]
+    with torch.no_grad():
+        last.weight.zero_()
+        last.bias.zero_()
+
+
+class ResidualTD3(TD3Agent):
+    """TD3 (:class:`~uuvrl.learning.td3.TD3Agent`) whose actor and target actor start with a
+    zero output layer: it acts in :class:`ResidualPIDEnv` (see the module docstring)."""
+
+    def __init__(self, obs_dim: int, act_dim: int, cfg: AlgoConfig, seed: int = 0,
+                 speed: SpeedConfig | None = None) -> None:
+        super().__init__(obs_dim, act_dim, cfg, seed, speed)
+        zero_last_layer(self.td3.actor)
+        zero_last_layer(self.td3.actor_target)
+
+
+class ResidualSeedBatch(SeedBatchAgent):
+    """Several seeds of :class:`ResidualTD3` stacked (``train.n_seeds``, fast path): the same
+    networks and streams as separate runs, output layers zeroed."""
+
+    def __init__(self, obs_dim: int, act_dim: int, cfg: AlgoConfig, seeds: Sequence[int],
+                 replay_seeds: Sequence[int] | None = None, speed: SpeedConfig | None = None) -> None:
+        super().__init__(obs_dim, act_dim, cfg, seeds, replay_seeds, speed)
+        for layers in (self.actor, self.actor_target):  # [W0, b0, ..., W_last, b_last]
+            layers[-2].zero_()
+            layers[-1].zero_()
+
+
+def make_residual_td3(obs_dim: int, act_dim: int, cfg: Config, seed: int) -> ResidualTD3:
+    """The registry's factory of ``residual-td3``."""
+    return ResidualTD3(obs_dim, act_dim, cfg.algo, seed, cfg.resolved_speed())
+
+
+def make_residual_seed_batch(obs_dim: int, act_dim: int, cfg: Config, seeds: Sequence[int]) -> Any:
+    """Stacked seeds on the fast path (None otherwise: separate learners)."""
+    speed = cfg.resolved_speed()
+    if not speed.fast_update:
+        return None
+    return ResidualSeedBatch(obs_dim, act_dim, cfg.algo, seeds, speed=speed)
+
+
+def wrap_env(env: gymnasium.Env, cfg: Config) -> ResidualPIDEnv:  # type: ignore[type-arg]
+    """The env ``residual-td3`` acts in: ``env`` with its PID in the loop."""
+    return ResidualPIDEnv(env, cfg.algo.residual_scale)
+
+
+def policy_fields(env: gymnasium.Env, cfg: Config) -> dict[str, Any]:  # type: ignore[type-arg]
+    """``policy.json``'s ``residual`` entry: what the exported actor is added to."""
+    pid = env.pid if isinstance(env, ResidualPIDEnv) else PIDController.for_env(env)
+    return {"residual": {"base": "pid", "scale": float(cfg.algo.residual_scale),
+                         "pid_reading": pid.config.reading, "mapping": RESIDUAL_MAPPING}}
+
+
+def check_scale(algo: AlgoConfig) -> None:
+    """``algo.residual_scale`` must be a finite number in (0, 2] (2 spans the action range)."""
+    s = algo.residual_scale
+    if not (math.isfinite(s) and 0 < s <= 2):
+        raise ValueError(f"algo.residual_scale must be in (0, 2] (action units), got {s!r}")
+
+
+RESIDUAL_TD3_SPEC = registry.register(registry.LearnerSpec(
+    name="residual-td3", label="Residual TD3", make=make_residual_td3,
+    summary="TD3 learning a correction within +/- algo.residual_scale on top of the paper's PID",
+    validate=check_scale, steps_before_updates=warmup_steps, cost_rank=1,
+    presets=("residual/task1-residual-td3.yaml", "residual/task2-residual-td3.yaml"),
+    wrap_env=wrap_env, policy_fields=policy_fields,
+))
+registry.register_seed_batch("residual-td3", make_residual_seed_batch)

@@ -1,0 +1,213 @@
+"""Residual TD3 (uuvrl.learning.residual): untrained it is the PID exactly, its correction stays
+within +/- scale, and a trained run evaluates as PID + scale * actor through load_controller."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import torch
+
+from uuvrl.cli import main
+from uuvrl.controllers.base import batch_info
+from uuvrl.controllers.pid import PIDController
+from uuvrl.controllers.residual import ResidualController, residual_action
+from uuvrl.experiments.evaluation import evaluate, load_controller
+from uuvrl.experiments.scenarios import load_scenario
+from uuvrl.learning import registry
+from uuvrl.learning.config import Config, apply_overrides, config_from_dict
+from uuvrl.learning.export import load_actor
+from uuvrl.learning.networks import Actor
+from uuvrl.learning.policy import TorchPolicy
+from uuvrl.learning.residual import ResidualPIDEnv, ResidualSeedBatch, ResidualTD3
+from uuvrl.learning.trainer import make_env, make_learner_env
+from uuvrl.policy_file import PolicyFile, PolicyFileError, read_policy_file
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _cfg(task: str = "task1", **algo: Any) -> Config:
+    return config_from_dict({
+        "env": {"task": task, "max_steps": 40},
+        "algo": {"name": "residual-td3", "actor_hidden": [16], "critic_hidden": [16],
+                 "batch_size": 16, "buffer_size": 2000, "warmup_steps": 0, **algo},
+        "speed": {"compile": False},
+    })
+
+
+@pytest.mark.parametrize("task", ["task1", "task2"])
+def test_untrained_residual_learner_acts_exactly_as_the_pid(task: str) -> None:
+    cfg = _cfg(task)
+    env = make_learner_env(cfg)
+    assert isinstance(env, ResidualPIDEnv) and env.scale == 0.3
+    learner = registry.get("residual-td3").make(6, 4, cfg, 0)
+    assert isinstance(learner, ResidualTD3)
+    plain = make_env(cfg)
+    pid = PIDController.for_env(plain)
+    obs, info = env.reset(seed=5)
+    p_obs, p_info = plain.reset(seed=5)
+    pid.reset(1)
+    for _ in range(25):
+        u = learner.td3.act(torch.from_numpy(np.asarray(obs, np.float32))[None], explore=False)
+        assert torch.equal(u, torch.zeros_like(u))  # the zero output layer
+        obs, r, term, trunc, info = env.step(u[0].numpy())
+        a = pid.act(p_obs[None], batch_info(p_info))[0]
+        p_obs, p_r, p_term, p_trunc, p_info = plain.step(a)
+        assert np.array_equal(env.last_action, a) and np.array_equal(env.last_base, a)
+        assert np.array_equal(obs, p_obs) and r == p_r and (term, trunc) == (p_term, p_trunc)
+        assert np.array_equal(info["thrust_command_n"], p_info["thrust_command_n"])
+
+
+def test_the_correction_stays_within_scale() -> None:
+    cfg = _cfg(residual_scale=0.25)
+    env = make_learner_env(cfg)
+    torch.manual_seed(1)
+    actor = Actor(6, 4, (16,))  # untrained, not zeroed: corrections of every size
+    with torch.no_grad():
+        for p in actor.parameters():
+            p.mul_(20.0)  # push tanh into saturation too
+    obs, _ = env.reset(seed=2)
+    diffs = []
+    for _ in range(40):
+        with torch.no_grad():
+            u = actor(torch.from_numpy(np.asarray(obs, np.float32))[None])[0].numpy()
+        obs, *_ = env.step(u)
+        assert env.last_action is not None and env.last_base is not None
+        d = env.last_action - env.last_base
+        assert np.all(np.abs(d) <= 0.25 + 1e-12) and np.all(np.abs(env.last_action) <= 1.0)
+        diffs.append(np.abs(d).max())
+    assert max(diffs) > 0.2  # it does correct
+    assert np.array_equal(residual_action([0.9, -0.9], [1.0, -1.0], 0.3), [1.0, -1.0])
+
+
+def test_seed_batch_starts_as_the_pid_and_matches_a_single_learner() -> None:
+    cfg = _cfg()
+    batch = ResidualSeedBatch(6, 4, cfg.algo, [0, 1], speed=cfg.resolved_speed())
+    single = ResidualTD3(6, 4, cfg.algo, 1, cfg.resolved_speed())
+    x = torch.randn(3, 6)
+    for s in (0, 1):
+        assert torch.equal(batch.actor_of(s)(x), torch.zeros(3, 4))
+    a, b = batch.actor_of(1), single.actor
+    for pa, pb in zip(a.parameters(), b.parameters()):
+        assert torch.equal(pa, pb)
+
+
+def test_residual_scale_is_checked() -> None:
+    with pytest.raises(ValueError, match=r"algo\.residual_scale"):
+        _cfg(residual_scale=0.0)
+    assert config_from_dict({"algo": {"name": "td3"}}).algo.residual_scale == 0.3  # shared key
+
+
+def _train(tmp_path: Path, name: str, *sets: str) -> Path:
+    run = tmp_path / name
+    base = ["env.max_steps=40", "algo.actor_hidden=[16]", "algo.critic_hidden=[16]",
+            "algo.batch_size=16", "algo.warmup_steps=40", "train.episodes=3",
+            "train.tensorboard=false", "train.progress_bar=false", "train.checkpoint_every=0",
+            "speed.compile=false"]
+    args = ["train", str(ROOT / "configs/residual/task1-residual-td3.yaml"), "--out", str(run)]
+    for s in (*base, *sets):
+        args += ["--set", s]
+    assert main(args) == 0
+    return run
+
+
+def test_a_trained_run_evaluates_as_pid_plus_scaled_actor(tmp_path: Path) -> None:
+    run = _train(tmp_path, "run")
+    with (run / "progress.csv").open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["phase"] for r in rows] == ["warmup", "rl", "rl"]
+    policy = read_policy_file(run)
+    assert policy.algorithm == "residual-td3" and policy.residual_scale == 0.3
+    assert policy.residual is not None and policy.residual["base"] == "pid"
+    assert policy.residual["pid_reading"] == "normalized"
+    actor = load_actor(run / "actor.safetensors")
+    assert any(p.abs().sum() > 0 for p in list(actor.parameters())[-2:])  # it has learned
+
+    loaded = load_controller(run)
+    assert isinstance(loaded.controller, ResidualController)
+    scenario = load_scenario("task1-current")
+    records, _ = evaluate(loaded, scenario)
+    rec = records[0]
+    # replay the episode by hand: the paper's PID plus 0.3 * the actor, clipped
+    pid = PIDController.for_env(make_env(Config()))
+    pid.reset(1)
+    for k in range(50):
+        info = {"state": rec.states[k][None], "reference": rec.references[k][None],
+                "t": np.array([rec.t[k]])}
+        with torch.no_grad():
+            u = actor(torch.from_numpy(rec.observations[k].astype(np.float32))[None])[0].numpy()
+        expect = np.clip(pid.act(rec.observations[k][None], info)[0] + 0.3 * u.astype(np.float64), -1, 1)
+        np.testing.assert_allclose(rec.actions[k], expect, rtol=0, atol=1e-12)
+    # the ONNX backend (deployment) runs the same controller
+    onnx = load_controller(run, backend="onnx")
+    assert isinstance(onnx.controller, ResidualController)
+    onnx.controller.reset(1)
+    pid.reset(1)
+    info = {"state": rec.states[:1], "reference": rec.references[:1], "t": rec.t[:1]}
+    np.testing.assert_allclose(onnx.controller.act(rec.observations[:1], info), rec.actions[:1], atol=1e-5)
+
+    out = tmp_path / "eval"
+    assert main(["evaluate", "--controller", str(run), "--scenario", "task1-normal", "--compare", "pid",
+                 "--out", str(out)]) == 0
+    both = json.loads((out / "metrics.json").read_text())
+    assert set(both) == {"RESIDUAL-TD3", "PID"}
+
+
+def test_an_untrained_run_evaluates_exactly_as_the_pid(tmp_path: Path) -> None:
+    run = _train(tmp_path, "untrained", "train.episodes=1", "algo.warmup_steps=1000")  # no update
+    scenario = load_scenario("task1-fault")
+    rec = evaluate(load_controller(run), scenario)[0][0]
+    pid = evaluate(load_controller("pid"), scenario)[0][0]
+    assert np.array_equal(rec.actions, pid.actions) and np.array_equal(rec.states, pid.states)
+
+
+def test_resume_writes_the_numbers_of_a_straight_run(tmp_path: Path) -> None:
+    straight = _train(tmp_path, "straight", "train.episodes=4")
+    part = _train(tmp_path, "part", "train.episodes=2", "train.checkpoint_every=2")
+    assert main(["train", "--resume", "--out", str(part), "--episodes", "4"]) == 0
+
+    def losses(run: Path) -> list[str]:
+        with (run / "progress.csv").open(newline="") as fh:
+            return [r["critic_loss"] for r in csv.DictReader(fh)]
+    assert losses(part) == losses(straight)
+
+
+def test_policy_file_residual_entry_round_trips_and_is_checked() -> None:
+    base = {
+        "format": "uuvrl-policy-1", "algorithm": "residual-td3", "task": "depth-attitude",
+        "env_id": "uuvrl/DepthAttitude-v0", "env_options": {}, "dt_s": 0.1,
+        "observation": {"names": ["a", "b"], "shape": [2], "dtype": "float32"},
+        "action": {"names": ["F1"], "range": [-1.0, 1.0], "thrust_limit_n": [60.0],
+                   "mapping": "thrust_n = action * thrust_limit_n"},
+        "onnx": {"file": "actor.onnx", "input": "obs", "output": "thrust_n"},
+        "vehicle": "odin", "residual": {"base": "pid", "scale": 0.3, "pid_reading": "normalized"},
+    }
+    pf = PolicyFile.from_dict(base)
+    assert pf.residual_scale == 0.3 and pf.to_dict() == base
+    for bad, field in (({"base": "lqr", "scale": 0.3}, "residual.base"),
+                       ({"base": "pid", "scale": -1}, "residual.scale"),
+                       ({"base": "pid", "scale": 0.3, "pid_reading": 3}, "residual.pid_reading"),
+                       ("pid", "residual")):
+        with pytest.raises(PolicyFileError, match=field.replace(".", r"\.")):
+            PolicyFile.from_dict({**base, "residual": bad})
+    with pytest.raises(PolicyFileError, match="vehicle"):
+        PolicyFile.from_dict({k: v for k, v in base.items() if k != "vehicle"})
+    plain = {k: v for k, v in base.items() if k != "residual"}
+    assert PolicyFile.from_dict(plain).residual is None
+
+
+def test_residual_controller_checks_its_parts() -> None:
+    cfg = apply_overrides(Config(), ["algo.name=residual-td3"])
+    pid = PIDController.for_env(make_env(cfg))
+    policy = TorchPolicy(Actor(6, 4, (4,)), {
+        "format": "uuvrl-policy-1", "algorithm": "x", "task": "depth-attitude", "env_id": "e",
+        "env_options": {}, "dt_s": 0.5, "observation": {"names": list("abcdef")},
+        "action": {"names": ["F1", "F2", "F3", "F4"], "thrust_limit_n": [60.0] * 4}})
+    with pytest.raises(ValueError, match="dt"):
+        ResidualController(pid, policy, 0.3)
+    with pytest.raises(ValueError, match="scale"):
+        ResidualController(pid, pid, 0.0)
