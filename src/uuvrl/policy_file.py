@@ -324,7 +324,7 @@ class PolicyFile:
         base = res.get("base")
         if base not in RESIDUAL_BASES:
             raise fail("residual.base", f"must be one of {list(RESIDUAL_BASES)}, got {base!r}")
-        scale = res.get("scale")
+        scale: Any = res.get("scale")
         if not _is_number(scale) or not (math.isfinite(scale) and scale > 0):
             raise fail("residual.scale", f"must be a finite number > 0, got {scale!r}")
         reading = res.get("pid_reading")
