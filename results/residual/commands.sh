@@ -21,4 +21,4 @@ for s in 0 1 2; do
     cp "$OUT/$NAME-eval/seed-$s/$TASK-$sc/metrics.json" "$HERE/$NAME/seed-$s/metrics-$TASK-$sc.json"
   done
 done
-python "$HERE/summarise.py" "$HERE" "$NAME"
+python "$HERE/summarise.py" "$HERE" "$NAME" "$OUT/$NAME-eval"

@@ -1,15 +1,26 @@
-"""Summarise results/residual/TASK/seed-N/metrics-*.json (uuvrl evaluate --compare pid) into
-TASK-summary.json and TASK-summary.md: per seed and scenario, the residual controller's and the
-PID's window MAE per channel, thruster usage, and the changes against the PID."""
+"""Summarise results/residual/NAME/seed-N/metrics-*.json (uuvrl evaluate --compare pid) into
+NAME-summary.json and NAME-summary.md: per seed and scenario, the residual controller's and the
+PID's window MAE per channel, thruster usage, and the changes against the PID. With the
+evaluation folder (``summarise.py HERE NAME EVAL_DIR``) also the depth MAE over 20 s to the end
+from the time series (after the arrival at depth: the transient left out)."""
 
 from __future__ import annotations
 
+import csv
 import json
 import sys
 from pathlib import Path
 
 
-def main(here: Path, task: str) -> None:
+def late_depth_mae(path: Path, start_s: float = 20.0) -> float:
+    """Mean |z_ref - z| over t >= start_s of a timeseries.csv of uuvrl evaluate."""
+    with path.open(newline="") as fh:
+        err = [abs(float(r["z_ref"]) - float(r["z"])) for r in csv.DictReader(fh)
+               if float(r["t_s"]) >= start_s]
+    return sum(err) / len(err)
+
+
+def main(here: Path, task: str, eval_dir: Path | None = None) -> None:
     rows = []
     for seed_dir in sorted((here / task).glob("seed-*")):
         for path in sorted(seed_dir.glob("metrics-*.json")):
@@ -21,23 +32,32 @@ def main(here: Path, task: str) -> None:
                 r, p = res["channels"][ch]["mae_window"], pid["channels"][ch]["mae_window"]
                 row[f"{ch}_mae"], row[f"{ch}_mae_pid"] = r, p
                 row[f"{ch}_change"] = (r - p) / p if p > 0 else None
-            row["usage_n"], row["usage_n_pid"] = res["thruster_usage_n"], pid["thruster_usage_n"]
-            row["usage_change"] = (res["thruster_usage_n"] - pid["thruster_usage_n"]) / pid["thruster_usage_n"]
+            u, up = res["thruster_usage_n"], pid["thruster_usage_n"]
+            row["usage_n"], row["usage_n_pid"], row["usage_change"] = u, up, (u - up) / up
+            if eval_dir is not None:
+                ev = eval_dir / seed_dir.name / row["scenario"]
+                row["z_mae_from_20s"] = late_depth_mae(ev / "timeseries.csv")
+                row["z_mae_from_20s_pid"] = late_depth_mae(ev / "timeseries_pid.csv")
             rows.append(row)
     (here / f"{task}-summary.json").write_text(json.dumps(rows, indent=1) + "\n")
     chans = [k[:-4] for k in rows[0] if k.endswith("_mae")]
-    head = ["seed", "scenario"] + [f"{c} MAE (PID) [change]" for c in chans] + ["usage N (PID) [change]"]
+    late = "z_mae_from_20s" in rows[0]
+    head = (["seed", "scenario"] + [f"{c} MAE (PID) [change]" for c in chans] + ["usage N (PID) [change]"]
+            + (["z MAE from 20 s (PID)"] if late else []))
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         cells = [str(r["seed"]), r["scenario"]]
         for c in chans:
             ch = r[f"{c}_change"]
-            cells.append(f"{r[f'{c}_mae']:.4f} ({r[f'{c}_mae_pid']:.4f}) [{'' if ch is None else f'{ch:+.0%}'}]")
+            change = "" if ch is None else f"{ch:+.0%}"
+            cells.append(f"{r[f'{c}_mae']:.4f} ({r[f'{c}_mae_pid']:.4f}) [{change}]")
         cells.append(f"{r['usage_n']:.1f} ({r['usage_n_pid']:.1f}) [{r['usage_change']:+.0%}]")
+        if late:
+            cells.append(f"{r['z_mae_from_20s']:.4f} ({r['z_mae_from_20s_pid']:.4f})")
         lines.append("| " + " | ".join(cells) + " |")
     (here / f"{task}-summary.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]), sys.argv[2])
+    main(Path(sys.argv[1]), sys.argv[2], Path(sys.argv[3]) if len(sys.argv) > 3 else None)
