@@ -20,6 +20,15 @@ def late_depth_mae(path: Path, start_s: float = 20.0) -> float:
     return sum(err) / len(err)
 
 
+def attitude_mae(path: Path) -> tuple[float, float]:
+    """Mean |phi| and |theta| over a whole timeseries.csv (task 2's metrics have depth only;
+    its PID holds both at 0)."""
+    with path.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    return (sum(abs(float(r["phi"])) for r in rows) / len(rows),
+            sum(abs(float(r["theta"])) for r in rows) / len(rows))
+
+
 def main(here: Path, task: str, eval_dir: Path | None = None) -> None:
     rows = []
     for seed_dir in sorted((here / task).glob("seed-*")):
@@ -38,12 +47,18 @@ def main(here: Path, task: str, eval_dir: Path | None = None) -> None:
                 ev = eval_dir / seed_dir.name / row["scenario"]
                 row["z_mae_from_20s"] = late_depth_mae(ev / "timeseries.csv")
                 row["z_mae_from_20s_pid"] = late_depth_mae(ev / "timeseries_pid.csv")
+                if "phi" not in pid["channels"]:
+                    row["phi_abs"], row["theta_abs"] = attitude_mae(ev / "timeseries.csv")
+                    row["phi_abs_pid"], row["theta_abs_pid"] = attitude_mae(ev / "timeseries_pid.csv")
             rows.append(row)
     (here / f"{task}-summary.json").write_text(json.dumps(rows, indent=1) + "\n")
     chans = [k[:-4] for k in rows[0] if k.endswith("_mae")]
     late = "z_mae_from_20s" in rows[0]
     head = (["seed", "scenario"] + [f"{c} MAE (PID) [change]" for c in chans] + ["usage N (PID) [change]"]
             + (["z MAE from 20 s (PID)"] if late else []))
+    att = "phi_abs" in rows[0]
+    if att:
+        head += ["mean abs phi, theta, whole episode (PID)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         cells = [str(r["seed"]), r["scenario"]]
@@ -54,6 +69,9 @@ def main(here: Path, task: str, eval_dir: Path | None = None) -> None:
         cells.append(f"{r['usage_n']:.1f} ({r['usage_n_pid']:.1f}) [{r['usage_change']:+.0%}]")
         if late:
             cells.append(f"{r['z_mae_from_20s']:.4f} ({r['z_mae_from_20s_pid']:.4f})")
+        if att:
+            cells.append(f"{r['phi_abs']:.4f}, {r['theta_abs']:.4f} "
+                         f"({r['phi_abs_pid']:.4f}, {r['theta_abs_pid']:.4f})")
         lines.append("| " + " | ".join(cells) + " |")
     (here / f"{task}-summary.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
