@@ -136,3 +136,14 @@ def test_convergence_claim_names_the_episode_the_others_reach_il_td3s_start() ->
     assert "-3 per step" in why and "TD3 first reaches it at episode 47 (1/1 seeds)" in why
     flat = Curves(Path("."), {"task1": {"il-td3": [{"curve": il}], "td3": [{"curve": il}]}}, {}, [])
     assert _why_started_high(flat, "task1", 5) == ""  # both start alike: nothing to explain
+
+
+def test_campaigns_find_each_learner_s_preset_in_the_registry() -> None:
+    from uuvrl.experiments.campaign import configs_dir, preset_for
+
+    assert preset_for("td3", "task2") == configs_dir() / "paper" / "task2-td3.yaml"
+    assert preset_for("residual-td3", "task1") == configs_dir() / "residual" / "task1-residual-td3.yaml"
+    assert all(preset_for(a, t).is_file() for a in ("il-td3", "td3", "ddpg", "residual-td3")
+               for t in ("task1", "task2"))
+    specs = campaign_specs(CampaignSettings(seeds=1, tasks=("task1",), algorithms=("residual-td3",)))
+    assert [s.config().algo.name for s in specs if s.kind == "train"] == ["residual-td3"]

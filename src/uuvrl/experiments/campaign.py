@@ -1,9 +1,9 @@
 """The paper's campaign on the sweep machinery: IL-TD3, TD3 and DDPG x tasks x seeds, plus the PID.
 
-:func:`campaign_specs` builds the runs: for each task, the ``configs/paper/TASK-ALGO.yaml``
-preset of each algorithm over ``seeds`` seeds (``train.seed`` 0..N-1), each evaluated on the
-task's three paper scenarios (normal, current, fault), and one PID run per task on the same
-scenarios. With ``batch_seeds`` (the default) each (task, algorithm)'s seeds train together as
+:func:`campaign_specs` builds the runs: for each task, the preset of each learner
+(``LearnerSpec.presets``: ``configs/paper/TASK-ALGO.yaml`` for the paper's three) over
+``seeds`` seeds (``train.seed`` 0..N-1), each evaluated on the task's three paper scenarios
+(normal, current, fault), and one PID run per task on the same scenarios. With ``batch_seeds`` (the default) each (task, algorithm)'s seeds train together as
 one seed batch in one process. :func:`run_campaign` runs them with
 :func:`uuvrl.experiments.sweep.run_sweep` (so finished runs are skipped and interrupted ones
 resume: single runs from their checkpoints, seed batches from the start) and renders the report
@@ -43,18 +43,34 @@ QUICK_OVERRIDES: dict[str, Any] = {
 
 
 def paper_config_dir() -> Path:
-    """``configs/paper`` of this checkout (the presets of ``uuvrl train``)."""
+    """``configs/paper`` of this checkout (the paper's presets of ``uuvrl train``)."""
+    return configs_dir() / "paper"
+
+
+def configs_dir() -> Path:
+    """``configs/`` of this checkout, where every learner's presets live."""
     import uuvrl
 
-    root = Path(uuvrl.__file__).resolve().parents[2] / "configs" / "paper"
-    if not root.is_dir():
-        raise FileNotFoundError(f"paper presets not found at {root}; run from a uuvrl checkout")
+    root = Path(uuvrl.__file__).resolve().parents[2] / "configs"
+    if not (root / "paper").is_dir():
+        raise FileNotFoundError(f"presets not found at {root}; run from a uuvrl checkout")
     return root
+
+
+def preset_for(algo: str, task: str) -> Path:
+    """The preset of learner ``algo`` for ``task``: the one of its ``LearnerSpec.presets`` named
+    ``TASK-...yaml`` (``paper/task1-td3.yaml``, ``residual/task2-residual-td3.yaml``)."""
+    from uuvrl.learning import registry
+
+    presets = registry.get(algo).presets
+    for rel in presets:
+        if Path(rel).name.startswith(f"{task}-"):
+            return configs_dir() / rel
+    raise ValueError(f"learner {algo!r} has no preset for {task} (its presets: {list(presets)})")
 
 
 def campaign_specs(settings: CampaignSettings) -> list[RunSpec]:
     """Every run of the campaign (see the module docstring), training runs first."""
-    root = paper_config_dir()
     fixed: dict[str, Any] = {"train.progress_bar": False}
     if settings.quick:
         fixed.update(QUICK_OVERRIDES)
@@ -64,7 +80,7 @@ def campaign_specs(settings: CampaignSettings) -> list[RunSpec]:
     specs: list[RunSpec] = []
     for task in settings.tasks:
         for algo in training_order(settings.algorithms):
-            base = root / f"{task}-{algo}.yaml"
+            base = preset_for(algo, task)
             for seed in range(settings.seeds):
                 params = (("task", task), ("algorithm", algo), ("seed", seed))
                 spec = RunSpec(
@@ -104,5 +120,6 @@ def tasks_arg(values: Sequence[str]) -> tuple[str, ...]:
 
 __all__ = [
     "ALGORITHMS", "CAMPAIGN_FILE", "QUICK_OVERRIDES", "TASK_SCENARIOS",
-    "CampaignSettings", "campaign_specs", "paper_config_dir", "run_campaign", "settings_of", "tasks_arg",
+    "CampaignSettings", "campaign_specs", "configs_dir", "paper_config_dir", "preset_for",
+    "run_campaign", "settings_of", "tasks_arg",
 ]
