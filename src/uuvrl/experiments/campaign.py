@@ -1,12 +1,12 @@
 """The paper's campaign on the sweep machinery: IL-TD3, TD3 and DDPG x tasks x seeds, plus the PID.
 
 :func:`campaign_specs` builds the runs: for each task, the preset of each learner
-(``LearnerSpec.presets``: ``configs/paper/TASK-ALGO.yaml`` for the paper's three) over
-``seeds`` seeds (``train.seed`` 0..N-1), each evaluated on the task's three paper scenarios
-(normal, current, fault), and one PID run per task on the same scenarios. With ``batch_seeds`` (the default) each (task, algorithm)'s seeds train together as
-one seed batch in one process. :func:`run_campaign` runs them with
-:func:`uuvrl.experiments.sweep.run_sweep` (so finished runs are skipped and interrupted ones
-resume: single runs from their checkpoints, seed batches from the start) and renders the report
+(``LearnerSpec.presets``: ``configs/paper/TASK-ALGO.yaml`` for the paper's three) over ``seeds``
+seeds (``train.seed`` 0..N-1), each evaluated on the task's three paper scenarios (normal, current,
+fault), and one PID run per task on the same scenarios. With ``batch_seeds`` (the default) each
+(task, algorithm)'s seeds train together as one seed batch in one process. :func:`run_campaign` runs
+them with :func:`uuvrl.experiments.sweep.run_sweep` (so finished runs are skipped and interrupted
+ones resume: single runs from their checkpoints, seed batches from the start) and renders the report
 (:mod:`uuvrl.experiments.report`). ``quick`` shrinks everything (40-step episodes, 12 episodes,
 32-unit networks) so that the whole pipeline runs in a minute or two: its numbers test the
 machinery, not the paper.
