@@ -34,7 +34,8 @@ def main(here: Path, task: str, eval_dir: Path | None = None) -> None:
     for seed_dir in sorted((here / task).glob("seed-*")):
         for path in sorted(seed_dir.glob("metrics-*.json")):
             m = json.loads(path.read_text())
-            res, pid = m["RESIDUAL-TD3"]["mean"], m["PID"]["mean"]
+            learned = next(k for k in m if k != "PID")  # the residual's label ("Residual TD3")
+            res, pid = m[learned]["mean"], m["PID"]["mean"]
             row = {"seed": int(seed_dir.name.split("-")[1]), "scenario": path.stem[len("metrics-"):],
                    "window_s": m["PID"]["window_s"]}
             for ch in pid["channels"]:
