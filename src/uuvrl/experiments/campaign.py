@@ -42,11 +42,6 @@ QUICK_OVERRIDES: dict[str, Any] = {
 """``--quick``: 4 imitation / warm-up episodes of 40 steps, then 8 learning episodes."""
 
 
-def paper_config_dir() -> Path:
-    """``configs/paper`` of this checkout (the paper's presets of ``uuvrl train``)."""
-    return configs_dir() / "paper"
-
-
 def configs_dir() -> Path:
     """``configs/`` of this checkout, where every learner's presets live."""
     import uuvrl
@@ -120,6 +115,6 @@ def tasks_arg(values: Sequence[str]) -> tuple[str, ...]:
 
 __all__ = [
     "ALGORITHMS", "CAMPAIGN_FILE", "QUICK_OVERRIDES", "TASK_SCENARIOS",
-    "CampaignSettings", "campaign_specs", "configs_dir", "paper_config_dir", "preset_for",
+    "CampaignSettings", "campaign_specs", "configs_dir", "preset_for",
     "run_campaign", "settings_of", "tasks_arg",
 ]

@@ -20,9 +20,6 @@ import torch
 
 from uuvrl.learning.replay import ReplayBuffer
 
-STAT_KEYS: tuple[str, ...] = ("bc_loss", "critic_loss", "actor_loss", "mean_q")
-"""What :meth:`Learner.end_episode` reports (NaN for a quantity the episode did not train)."""
-
 
 @runtime_checkable
 class Learner(Protocol):
@@ -30,7 +27,9 @@ class Learner(Protocol):
 
     Acting and learning: :meth:`begin_episode` names the episode's phase; in the learner's
     expert phases (``LearnerSpec.expert_phases``) the expert acts, otherwise :meth:`act`; after
-    every env step the loop stores the transition in ``replay`` and calls :meth:`learn_step`.
+    every env step the loop stores the transition in ``replay`` and calls :meth:`learn_step`;
+    :meth:`end_episode` returns the episode's ``bc_loss``, ``critic_loss``, ``actor_loss`` and
+    ``mean_q`` (NaN for what it did not train), the columns of ``progress.csv``.
     Checkpoints: :meth:`modules`, :meth:`optimizers` and :meth:`generators` hold every tensor
     and random stream, :meth:`counters` / :meth:`load_counters` the rest (JSON values).
     Export: :attr:`actor` maps observations to actions in [-1, 1].

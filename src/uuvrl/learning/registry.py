@@ -83,7 +83,10 @@ class LearnerUnavailable(ValueError):
 
 
 _REGISTRY: dict[str, LearnerSpec] = {}
-_SEED_BATCHES: dict[str, Callable[[int, int, Config, Sequence[int]], SeedLanes]] = {}
+SeedBatchFactory = Callable[[int, int, "Config", Sequence[int]], "SeedLanes | None"]
+"""``make(obs_dim, act_dim, cfg, seeds)``: one object stepping every seed, or None where the config
+asks for what it cannot do (separate learners are trained then)."""
+_SEED_BATCHES: dict[str, SeedBatchFactory] = {}
 _loaded = False
 _missing: ModuleNotFoundError | None = None
 
@@ -106,7 +109,7 @@ def unregister(name: str) -> None:
     _SEED_BATCHES.pop(name, None)
 
 
-def register_seed_batch(name: str, make: Callable[[int, int, Config, Sequence[int]], SeedLanes]) -> None:
+def register_seed_batch(name: str, make: SeedBatchFactory) -> None:
     """A faster way to train several seeds of ``name`` at once (``train.n_seeds`` > 1): ``make(
     obs_dim, act_dim, cfg, seeds)`` builds one object that steps them all. Without one, seeds
     are trained side by side as separate learners (:class:`uuvrl.learning.protocol.LearnerLanes`)."""
@@ -151,7 +154,7 @@ def get(name: str) -> LearnerSpec:
                          f"expected one of {allowed}") from None
 
 
-def seed_batch(name: str) -> Callable[[int, int, Config, Sequence[int]], SeedLanes] | None:
+def seed_batch(name: str) -> SeedBatchFactory | None:
     """The learner's several-seeds-at-once factory, if it has one."""
     _load_builtins()
     return _SEED_BATCHES.get(name)

@@ -267,7 +267,7 @@ class SeedBatchAgent:
         return self.actor_module(s)
 
 
-def make_seed_batch(obs_dim: int, act_dim: int, cfg: Config, seeds: Sequence[int]) -> Any:
+def make_seed_batch(obs_dim: int, act_dim: int, cfg: Config, seeds: Sequence[int]) -> SeedBatchAgent | None:
     """The stacked batch for the TD3 family on the fast path (None otherwise: the loop then
     trains separate learners)."""
     speed = cfg.resolved_speed()
