@@ -52,7 +52,7 @@ from uuvrl.controllers.residual import residual_action
 from uuvrl.learning import registry
 from uuvrl.learning.config import AlgoConfig, Config, SpeedConfig
 from uuvrl.learning.networks import Actor
-from uuvrl.learning.seeds import SeedBatchAgent
+from uuvrl.learning.seeds import SeedBatchAgent, seed_batch_factory
 from uuvrl.learning.td3 import TD3Agent, warmup_steps
 from uuvrl.policy_file import RESIDUAL_MAPPING
 
@@ -128,14 +128,6 @@ def make_residual_td3(obs_dim: int, act_dim: int, cfg: Config, seed: int) -> Res
     return ResidualTD3(obs_dim, act_dim, cfg.algo, seed, cfg.resolved_speed())
 
 
-def make_residual_seed_batch(obs_dim: int, act_dim: int, cfg: Config, seeds: Sequence[int]) -> Any:
-    """Stacked seeds on the fast path (None otherwise: separate learners)."""
-    speed = cfg.resolved_speed()
-    if not speed.fast_update:
-        return None
-    return ResidualSeedBatch(obs_dim, act_dim, cfg.algo, seeds, speed=speed)
-
-
 def wrap_env(env: gymnasium.Env, cfg: Config) -> ResidualPIDEnv:  # type: ignore[type-arg]
     """The env ``residual-td3`` acts in: ``env`` with its PID in the loop."""
     return ResidualPIDEnv(env, cfg.algo.residual_scale)
@@ -162,4 +154,4 @@ RESIDUAL_TD3_SPEC = registry.register(registry.LearnerSpec(
     presets=("residual/task1-residual-td3.yaml", "residual/task2-residual-td3.yaml"),
     wrap_env=wrap_env, policy_fields=policy_fields,
 ))
-registry.register_seed_batch("residual-td3", make_residual_seed_batch)
+registry.register_seed_batch("residual-td3", seed_batch_factory(ResidualSeedBatch))

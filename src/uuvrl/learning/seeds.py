@@ -267,14 +267,18 @@ class SeedBatchAgent:
         return self.actor_module(s)
 
 
-def make_seed_batch(obs_dim: int, act_dim: int, cfg: Config, seeds: Sequence[int]) -> SeedBatchAgent | None:
-    """The stacked batch for the TD3 family on the fast path (None otherwise: the loop then
-    trains separate learners)."""
-    speed = cfg.resolved_speed()
-    if not speed.fast_update:
-        return None
-    return SeedBatchAgent(obs_dim, act_dim, cfg.algo, seeds, speed=speed)
+def seed_batch_factory(cls: type[SeedBatchAgent] = SeedBatchAgent) -> registry.SeedBatchFactory:
+    """The registry's several-seeds factory for a stacked batch class: ``cls`` on the fast path,
+    None otherwise (the loop then trains separate learners)."""
+    def make(obs_dim: int, act_dim: int, cfg: Config, seeds: Sequence[int]) -> SeedBatchAgent | None:
+        speed = cfg.resolved_speed()
+        if not speed.fast_update:
+            return None
+        return cls(obs_dim, act_dim, cfg.algo, seeds, speed=speed)
+    return make
 
 
+make_seed_batch = seed_batch_factory()
+"""The TD3 family's stacked batch (td3, ddpg, il-td3)."""
 for _name in ("td3", "ddpg", "il-td3"):
     registry.register_seed_batch(_name, make_seed_batch)
