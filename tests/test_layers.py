@@ -14,7 +14,7 @@ MAX_LINES = 800
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("uuvrl._rk4_kernel", "uuvrl.io", "uuvrl.vehicles", "uuvrl.thrusters", "uuvrl.ocean",
      "uuvrl.tasks.ids", "uuvrl.policy_file"),
-    ("uuvrl.simulator",),
+    ("uuvrl.simulator", "uuvrl.domain"),
     ("uuvrl.tasks",),
     ("uuvrl.envs", "uuvrl"),
     ("uuvrl.controllers",),

@@ -30,6 +30,7 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
+from uuvrl.domain import DomainRandomisation, World, draw_world
 from uuvrl.ocean import CurrentProfile, make_current
 from uuvrl.simulator import Simulator, StepResult
 from uuvrl.tasks import SCENARIOS, TASK_STATE_NAMES, Task, get_task, task_state_indices
@@ -37,6 +38,7 @@ from uuvrl.tasks.base import REWARD_TERMS, TaskKernels
 from uuvrl.tasks.ids import env_registrations
 from uuvrl.thrusters import ThrusterFault
 from uuvrl.vehicles import Vehicle, get_vehicle
+from uuvrl.vehicles.perturb import ModelScale, scaled_vehicle
 
 FloatArray = NDArray[np.float64]
 
@@ -123,6 +125,17 @@ class EnvOptions:
     """Overrides of the task's settings (fields of the task dataclass)."""
     substeps: int | None = None
     """RK4 sub-steps per control step (None: the simulator's default)."""
+    model_scale: Mapping[str, float] | None = None
+    """Model mismatch: multipliers ``mass``, ``added_mass``, ``damping``, ``buoyancy`` on the
+    registry vehicle's model (:mod:`uuvrl.vehicles.perturb`); None: the nominal model."""
+    domain: Mapping[str, Any] | None = None
+    """Per-episode draws of current, thruster fault and model (:class:`uuvrl.domain.
+    DomainRandomisation`'s fields); None: every episode in the same conditions. One vehicle per
+    env (``UUVEnv``, or a vector env of 1)."""
+    runaway: Sequence[float] | None = None
+    """``[depth_m, angle_rad]``: truncate the episode (no terminal value: the return still counts
+    what would follow) once the depth error exceeds ``depth_m`` or a roll or pitch error exceeds
+    ``angle_rad``, where the task no longer means anything; None: never."""
 
     @classmethod
     def from_options(cls, options: Mapping[str, Any]) -> EnvOptions:
@@ -146,6 +159,20 @@ class EpisodeEngine:
         self.n = int(n)
         self.task: Task = get_task(cfg.task, cfg.task_params)
         self.vehicle: Vehicle = cfg.vehicle if isinstance(cfg.vehicle, Vehicle) else get_vehicle(cfg.vehicle)
+        self.model_scale = ModelScale.from_mapping(cfg.model_scale)
+        self.domain = DomainRandomisation.from_mapping(cfg.domain)
+        if (not self.model_scale.nominal or (self.domain is not None and self.domain.model_spread)) \
+                and isinstance(cfg.vehicle, Vehicle):
+            raise ValueError("options 'model_scale' and 'domain.model_spread' need a vehicle by "
+                             "registry name (odin, bluerov2-heavy), not a built Vehicle")
+        if self.domain is not None and n != 1:
+            raise ValueError(f"option 'domain' draws one world per episode and needs one vehicle "
+                             f"per env (UUVEnv or a vector env of 1), got {n}")
+        if not self.model_scale.nominal:
+            self.vehicle = scaled_vehicle(self.vehicle.name, self.model_scale)
+        self.runaway = None if cfg.runaway is None else _runaway_bounds(cfg.runaway)
+        self.world: World | None = None
+        """This episode's draw under ``domain`` (None without it)."""
         self.observation: str = self.task.default_observation if cfg.observation is None else cfg.observation
         self.observation_names = self.task.check_observation(self.observation)
         self.scenario: str = self.task.check_scenario(cfg.scenario)
@@ -179,6 +206,7 @@ class EpisodeEngine:
             if not text.startswith("option"):
                 text = f"option 'faults'/'substeps': {text}"
             raise ValueError(text) from None
+        self._base_current, self._base_faults = current, self.simulator.faults.faults
         self.state_idx = task_state_indices(self.vehicle)
         self.actuated = actuated_thrusters(self.vehicle, bool(cfg.use_horizontal))
         self.limit_n = np.array(self.vehicle.thrust_limit_n, dtype=np.float64)  # writable: one kernel type
@@ -200,6 +228,8 @@ class EpisodeEngine:
         self.terms = np.zeros((len(REWARD_TERMS), n))
         """Reward terms of the last step, (len(term_names), n)."""
         self.noise = np.zeros((n, self.max_steps + 1, self.obs_dim)) if self.noise_std.any() else None
+        self.runaway_rows = np.zeros(n, dtype=np.bool_)
+        """Rows the last step truncated for ``runaway``."""
         # hot-step buffers: the command, what the simulator and the reward write, then commit
         self._obs_code = self.task.observation_code(self.observation)
         self._noise_arg = self.noise if self.noise is not None else np.zeros((n, 0, self.obs_dim))
@@ -284,7 +314,25 @@ class EpisodeEngine:
         self.terms[:, rows] = 0.0
         if self.noise is not None:
             self.noise[rows] = np.stack(noises)
+        if self.domain is not None and self.domain.active:
+            self._draw_world(rngs[0])
         self.task.reference_into(self.t, self.goal, self._ref)
+
+    def _draw_world(self, rng: np.random.Generator) -> None:
+        """Draw this episode's current, fault and model (``domain``) and put them in the simulator."""
+        assert self.domain is not None
+        world = draw_world(self.domain, rng, self.task.name, self.vehicle.tau_names, self.actuated.tolist(),
+                           self.model_scale)
+        faults = list(self._base_faults)
+        if world.fault is not None and all(f.thruster != world.fault.thruster for f in faults):
+            faults.append(world.fault)
+        params = None
+        if self.domain.model_spread:
+            params = scaled_vehicle(self.vehicle.name, world.model).params
+        self.simulator.set_conditions(
+            params=params, faults=faults,
+            current=world.current if world.current is not None else self._base_current)
+        self.world = world
 
     def step(
         self, actions: Any, active: NDArray[np.bool_] | None = None
@@ -322,7 +370,25 @@ class EpisodeEngine:
                         self.dt, self.x, self.t, self._t_next, self.steps, self._thr_rows,
                         self.terms, nxt.state, self._next_thr, reward, terminated, truncated, obs,
                         self._ref)
+        if self.runaway is not None:
+            self._truncate_runaway(truncated, active)
         return obs, reward, terminated, truncated
+
+    def _truncate_runaway(self, truncated: NDArray[np.bool_], active: NDArray[np.bool_] | None) -> None:
+        """Set ``truncated`` where the depth or an attitude error is beyond ``runaway``; the rows
+        are in :attr:`runaway_rows` until the next step."""
+        assert self.runaway is not None
+        depth_m, angle_rad = self.runaway
+        names = self.task.reference_names
+        z = self.x[:, self.state_idx[0]] - self._ref[:, 0]
+        out = np.abs(z) > depth_m
+        for k, name in ((1, "phi"), (2, "theta")):
+            ref = self._ref[:, names.index(name)] if name in names else 0.0
+            out |= np.abs(self.x[:, self.state_idx[k]] - ref) > angle_rad
+        if active is not None:
+            out &= np.asarray(active, dtype=np.bool_)
+        self.runaway_rows = out
+        truncated |= out
 
     def observe(self) -> NDArray[np.float32]:
         """Observations of every row (n, obs_dim), float32 (new), with the row's noise at its step."""
@@ -420,6 +486,16 @@ def _commit(active, x, t, t_next, steps, thr_rows, terms, new_x, new_thr, new_te
         steps[i] += 1
         t[i] = t_next[i]
         t_next[i] = float(steps[i] + 1) * dt
+
+
+def _runaway_bounds(value: Any) -> tuple[float, float]:
+    try:
+        depth, angle = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"option 'runaway' must be [depth_m, angle_rad], got {value!r}") from None
+    if not (math.isfinite(depth) and depth > 0 and math.isfinite(angle) and 0 < angle <= math.pi):
+        raise ValueError(f"option 'runaway' needs depth_m > 0 and angle_rad in (0, pi], got {value!r}")
+    return depth, angle
 
 
 def _positive(name: str, value: Any) -> float:

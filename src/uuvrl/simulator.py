@@ -256,6 +256,34 @@ class Simulator:
         self._layout, self._params = vehicle.layout, vehicle.params
         self._fixed: dict[int, _Fixed] = {}
 
+    def set_conditions(
+        self, *, params: FloatArray | None = None, current: CurrentProfile | str | None = None,
+        faults: Sequence[ThrusterFault] | None = None,
+    ) -> None:
+        """Swap what may change between episodes of one vehicle kind (domain randomisation):
+        the model's parameter vector (the vehicle's layout, e.g. from
+        :func:`uuvrl.vehicles.perturb.scaled_vehicle`), the current, the thruster faults. None
+        keeps that part as it is."""
+        if params is not None:
+            vec = np.array(params, dtype=np.float64)
+            if vec.shape != self.vehicle.params.shape or not np.isfinite(vec).all():
+                raise ValueError(f"params must be {self.vehicle.params.shape[0]} finite numbers "
+                                 f"(the layout of {self.vehicle.name!r}), got shape {vec.shape}")
+            self._params = vec
+        if current is not None:
+            self.current = make_current(current)
+            self._fixed.clear()  # the still-water stage inputs depend on the current
+        if faults is not None:
+            self.faults = FaultModel(faults, self.vehicle.n_thrusters)
+            self._thr[1:] = np.stack([self.faults.gain, self.faults.offset_n, self.faults.onset_s])
+
+    @property
+    def params(self) -> FloatArray:
+        """The model parameter vector the simulator integrates with (read only)."""
+        view = self._params.view()
+        view.flags.writeable = False
+        return view
+
     def _fixed_inputs(self, n: int) -> _Fixed:
         """Per-batch-size constants: zero lagged thrust, still-water stage inputs (None when
         there is a current), the thread chooser (None: fixed count); cached (read only)."""

@@ -52,6 +52,13 @@ class EnvConfig:
     task_params: dict[str, Any] = field(default_factory=dict, metadata={"doc": (
         "settings of the task's reward and reference (e.g. thrust_unit: normalised, weights; "
         "docs/envs.md); {} = the task's defaults")})
+    domain: dict[str, Any] = field(default_factory=dict, metadata={"doc": (
+        "per-episode draws of current, thruster fault and model mismatch (uuvrl.domain; e.g. "
+        "current_probability: 0.5, model_spread: {mass: 0.2}); {} = every episode the same")})
+    model_scale: dict[str, Any] = field(default_factory=dict, metadata={"doc": (
+        "fixed model mismatch: multipliers mass, added_mass, damping, buoyancy; {} = nominal")})
+    runaway: tuple[float, float] | None = _f(
+        None, "[depth_m, angle_rad]: truncate an episode once an error exceeds these; null = never")
 
     def __post_init__(self) -> None:
         try:  # any spelling of the task (task1, 1, depth-attitude) is stored as its key
@@ -65,6 +72,20 @@ class EnvConfig:
                 get_task(task_spec(self.task).name, self.task_params)
             except (TypeError, ValueError) as err:
                 raise ValueError(f"env.task_params: {err}") from None
+        if self.runaway is not None and not (
+                len(self.runaway) == 2 and all(math.isfinite(v) and v > 0 for v in self.runaway)
+                and self.runaway[1] <= math.pi):
+            raise ValueError(
+                f"env.runaway must be [depth_m > 0, angle_rad in (0, pi]], got {list(self.runaway)}")
+        from uuvrl.domain import DomainRandomisation
+        from uuvrl.vehicles.perturb import ModelScale
+
+        checks = (("domain", DomainRandomisation.from_mapping), ("model_scale", ModelScale.from_mapping))
+        for name, check in checks:
+            try:
+                check(getattr(self, name) or None)
+            except (TypeError, ValueError) as err:
+                raise ValueError(f"env.{name}: {err}") from None
 
     def make_kwargs(self) -> dict[str, Any]:
         """Keyword arguments for ``gymnasium.make`` (nulls left to the env's defaults)."""
@@ -75,8 +96,11 @@ class EnvConfig:
                 kw[name] = v
         if self.faults:
             kw["faults"] = list(self.faults)
-        if self.task_params:
-            kw["task_params"] = dict(self.task_params)
+        for name in ("task_params", "domain", "model_scale"):
+            if getattr(self, name):
+                kw[name] = dict(getattr(self, name))
+        if self.runaway is not None:
+            kw["runaway"] = list(self.runaway)
         return kw
 
     @property
@@ -272,6 +296,17 @@ def _type_name(tp: Any) -> str:
     return {bool: "a boolean", int: "an integer", float: "a number", str: "a string"}.get(tp, str(tp))
 
 
+def _plain_list_or_mapping(v: Any) -> bool:
+    """A list of numbers or of strings, or a mapping of names to finite numbers (the nested
+    values a mapping key such as ``env.domain`` may hold)."""
+    def number(x: Any) -> bool:
+        return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+    if isinstance(v, list):
+        return all(number(x) for x in v) or all(isinstance(x, str) for x in v)
+    return isinstance(v, dict) and all(isinstance(k, str) and number(x) for k, x in v.items())
+
+
 def _coerce(value: Any, tp: Any, key: str) -> Any:
     """``value`` checked against the annotation ``tp``; raises ValueError naming ``key``."""
     origin = typing.get_origin(tp)
@@ -294,10 +329,10 @@ def _coerce(value: Any, tp: Any, key: str) -> Any:
         for k, v in value.items():
             if isinstance(v, float) and not math.isfinite(v):
                 raise ValueError(f"config key {key!r}: {k} = {v!r} is not a finite number")
-            if not isinstance(v, (bool, int, float, str)) and not (
-                    isinstance(v, list) and all(isinstance(x, (int, float)) for x in v)):
+            if not isinstance(v, (bool, int, float, str)) and not _plain_list_or_mapping(v):
                 raise ValueError(f"config key {key!r}: {k} = {v!r} must be a number, a string, "
-                                 "a boolean or a list of numbers")
+                                 "a boolean, a list of numbers or of strings, or a mapping of "
+                                 "names to numbers")
         return dict(value)
     if origin is tuple:
         if isinstance(value, str):  # a single fault spec or name is a one-element list
