@@ -26,3 +26,4 @@ train:
   episodes: 60
   seed: 0
   checkpoint_every: 10
+  validate_every: 5  # score against the PID on 8 validation episodes; export the best (docs/learning.md)

@@ -199,6 +199,12 @@ class TrainConfig:
     expert: str = _f("paper", "IL-TD3 expert: 'paper' (the paper's PID for the task) or a named "
                      "controller: pid, pid-tuned, lqr, mpc (options as NAME:KEY=VALUE,...)")
     checkpoint_every: int = _f(10, "episodes between checkpoints (0 = only at the end)")
+    validate_every: int = _f(0, "episodes between validations of the actor against the PID; the best "
+                                "is exported, the last kept in last/ (0 = off; uuvrl.learning.validation)")
+    validation_episodes: int = _f(8, "validation episodes (random starts, targets, currents, faults, model)")
+    validation_seed: int = _f(7_777, "seed of the validation episodes (never a training episode's)")
+    validation_domain: dict[str, Any] = field(default_factory=dict, metadata={"doc": (
+        "what validation episodes draw (uuvrl.domain); {} = VALIDATION_DOMAIN of uuvrl.learning.validation")})
     torch_threads: int = _f(1, "torch.set_num_threads for this process")
     sim_threads: int = _f(
         1, "numba.set_num_threads for the simulator (idle OpenMP workers spin and slow torch)"
@@ -215,6 +221,18 @@ class TrainConfig:
         for key in ("torch_threads", "sim_threads", "n_seeds"):
             if getattr(self, key) < 1:
                 raise ValueError(f"train.{key} must be >= 1, got {getattr(self, key)}")
+        if self.validate_every < 0:
+            raise ValueError(f"train.validate_every must be >= 0 (0 = off), got {self.validate_every}")
+        if not 1 <= self.validation_episodes <= 1000:
+            raise ValueError(
+                f"train.validation_episodes must be in [1, 1000], got {self.validation_episodes}")
+        if self.validation_domain:
+            from uuvrl.domain import DomainRandomisation
+
+            try:
+                DomainRandomisation.from_mapping(self.validation_domain)
+            except ValueError as err:
+                raise ValueError(f"train.validation_domain: {err}") from None
 
 
 @dataclass(frozen=True)

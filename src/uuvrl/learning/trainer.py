@@ -39,7 +39,7 @@ from uuvrl.controllers.pid import PIDController
 from uuvrl.learning import checkpoint as ckpt
 from uuvrl.learning import registry
 from uuvrl.learning.config import Config, config_to_dict, dump_config, migrate_legacy_keys
-from uuvrl.learning.export import export_onnx, policy_metadata, save_actor, write_policy_json
+from uuvrl.learning.export import export_onnx, load_actor, policy_metadata, save_actor, write_policy_json
 from uuvrl.learning.process import set_process_threads
 from uuvrl.learning.protocol import Learner, LearnerLanes, SeedLanes
 from uuvrl.learning.replay import ReplayBuffer
@@ -56,6 +56,7 @@ from uuvrl.learning.run_folder import (
     start_progress,
     truncate_progress,
 )
+from uuvrl.learning.validation import BEST_DIR, LAST_DIR, Validator
 
 __all__ = ["CHECKPOINT_FILE", "EpisodeEnd", "ProgressRow", "Trainer", "episode_seed", "evaluate_actor",
            "export_run", "make_env", "make_expert", "make_lanes", "make_learner_env",
@@ -175,6 +176,7 @@ class Lane:
     final_actor: torch.nn.Module | None = None
     """The actor when the lane recorded its last episode."""
     writer: Any = None
+    validator: Validator | None = None
 
 
 @dataclass(frozen=True)
@@ -218,7 +220,8 @@ class Trainer:
                 cfg, train=dataclasses.replace(cfg.train, seed=s, n_seeds=1))
             env = make_learner_env(own)
             expert = make_expert(env, cfg.train.expert) if self.spec.expert_phases else None
-            self.lanes_state.append(Lane(s, own, env, expert, d))
+            validator = Validator(own, d) if cfg.train.validate_every else None
+            self.lanes_state.append(Lane(s, own, env, expert, d, validator=validator))
         env0 = self.lanes_state[0].env
         self.obs_dim = int(np.prod(env0.observation_space.shape or (1,)))
         self.act_dim = int(np.prod(env0.action_space.shape or (1,)))
@@ -382,6 +385,9 @@ class Trainer:
             loss = row.bc_loss if end.phase in self.spec.expert_phases else row.critic_loss
             bar.set_postfix(phase=end.phase, R=f"{row.mean_step_reward:.3g}", loss=f"{loss:.3g}")
             bar.update(1)
+        if lane.validator is not None and (lane.episodes % cfg.train.validate_every == 0
+                                           or lane.episodes == cfg.train.episodes):
+            self._validate(lane, end)
         every = cfg.train.checkpoint_every
         if self.lanes.n_seeds == 1 and (
                 (every and lane.episodes % every == 0) or lane.episodes == cfg.train.episodes):
@@ -389,6 +395,18 @@ class Trainer:
         if lane.episodes == cfg.train.episodes:
             lane.final_actor = self.lanes.actor_of(end.lane)
         return row
+
+    def _validate(self, lane: Lane, end: EpisodeEnd) -> None:
+        """Score lane ``end.lane``'s actor on its validation episodes (TensorBoard: validation/*)."""
+        assert lane.validator is not None
+        actor = self.lanes.actor_of(end.lane)
+        training = actor.training
+        try:
+            lane.validator(actor, lane.episodes, lane.env_steps, end.phase)
+        finally:
+            actor.train(training)
+        if lane.writer is not None:
+            lane.writer.add_scalar("validation/score", lane.validator.last_score, lane.episodes)
 
     def run(self) -> list[ProgressRow]:
         """Train every seed to ``train.episodes``; returns the rows written by this call (with
@@ -405,6 +423,10 @@ class Trainer:
                 truncate_progress(path, lane.episodes)
             else:
                 start_progress(path)
+            if lane.validator is not None:
+                if self.resume:
+                    lane.validator.restore(lane.episodes)
+                lane.validator.start()
             lane.writer = self._tensorboard(lane)
         bar = self._progress_bar()
         self._t0 = time.perf_counter()
@@ -447,6 +469,11 @@ class Trainer:
         """Write each seed's actor.safetensors, actor.onnx and policy.json into its run folder."""
         for s, lane in enumerate(self.lanes_state):
             actor = lane.final_actor if lane.final_actor is not None else self.lanes.actor_of(s)
+            best = lane.run_dir / BEST_DIR / "actor.safetensors"
+            if lane.validator is not None and best.exists():
+                (lane.run_dir / LAST_DIR).mkdir(exist_ok=True)
+                export_run(actor, lane.env, lane.cfg, lane.run_dir / LAST_DIR, lane.episodes, lane.env_steps)
+                actor = load_actor(best)
             export_run(actor, lane.env, lane.cfg, lane.run_dir, lane.episodes, lane.env_steps)
 def evaluate_actor(actor: torch.nn.Module, cfg: Config, episodes: int = 1, seed: int = 10_000,
                    **env_overrides: Any) -> float:

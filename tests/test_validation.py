@@ -1,0 +1,96 @@
+"""Validation during training (uuvrl.learning.validation): scored against the PID, the best actor
+exported, the last kept, resumable."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import torch
+from safetensors.torch import load_file
+
+from uuvrl.learning import registry
+from uuvrl.learning.config import Config, config_from_dict
+from uuvrl.learning.trainer import Trainer
+from uuvrl.learning.validation import (
+    VALIDATION_DOMAIN,
+    Validator,
+    episodes_to_beat_pid,
+    read_validation,
+    validation_env_options,
+)
+
+
+def _cfg(**train: Any) -> Config:
+    return config_from_dict({
+        "env": {"task": "task1", "max_steps": 120},
+        "algo": {"name": "residual-td3", "actor_hidden": [16], "critic_hidden": [16],
+                 "batch_size": 16, "buffer_size": 4000, "warmup_steps": 0},
+        "train": {"episodes": 4, "validate_every": 2, "validation_episodes": 2, "progress_bar": False,
+                  "tensorboard": False, "checkpoint_every": 0, **train},
+        "speed": {"compile": False},
+    })
+
+
+def test_the_pid_itself_scores_one(tmp_path: Path) -> None:
+    """The untrained residual actor (zero output layer) is the PID, so its score is exactly 1."""
+    cfg = _cfg()
+    v = Validator(cfg, tmp_path)
+    v.start()
+    actor = registry.get("residual-td3").make(6, 4, cfg, 0).actor
+    assert v(actor, 0, 0, "rl")
+    rows = read_validation(tmp_path / "validation.csv")
+    assert float(rows[0]["score"]) == pytest.approx(1.0, abs=1e-9)
+    assert float(rows[0]["depth_mae_m"]) == pytest.approx(float(rows[0]["pid_depth_mae_m"]), rel=1e-4)
+    assert (tmp_path / "best" / "actor.safetensors").exists()
+
+
+def test_validation_episodes_draw_currents_and_faults_and_run_full_length() -> None:
+    opts = validation_env_options(_cfg())
+    assert opts["domain"] == VALIDATION_DOMAIN and opts["early_termination"] is False
+    own = validation_env_options(_cfg(validation_domain={"current_probability": 1.0}))
+    assert own["domain"] == {"current_probability": 1.0}
+    with pytest.raises(ValueError, match=r"train\.validation_domain"):
+        _cfg(validation_domain={"current_probability": 3.0})
+
+
+def _tensors(path: Path) -> dict[str, torch.Tensor]:
+    return load_file(str(path))
+
+
+def test_run_exports_the_best_actor_and_keeps_the_last(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    Trainer(_cfg(), run).run()
+    rows = read_validation(run / "validation.csv")
+    assert [int(r["episode"]) for r in rows] == [2, 4]
+    scores = [float(r["score"]) for r in rows]
+    best_episode = int(rows[int(np.argmin(scores))]["episode"])
+    assert int(rows[0]["best"]) == 1
+    exported, best = _tensors(run / "actor.safetensors"), _tensors(run / "best" / "actor.safetensors")
+    assert all(torch.equal(exported[k], best[k]) for k in best)
+    last = _tensors(run / "last" / "actor.safetensors")
+    assert (run / "last" / "actor.onnx").exists() and (run / "last" / "policy.json").exists()
+    if best_episode != 4:  # the last actor differs from the best one
+        assert not all(torch.equal(last[k], best[k]) for k in best)
+    n = episodes_to_beat_pid(run)
+    assert n is None or (n in (2, 4) and scores[[2, 4].index(n)] < 1.0)
+
+
+def test_resume_keeps_validation_rows_up_to_the_checkpoint(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    cfg = _cfg(checkpoint_every=2)
+    t = Trainer(config_from_dict({**_as_dict(cfg), "train": {**_as_dict(cfg)["train"], "episodes": 2}}), run)
+    t.run()
+    straight = tmp_path / "straight"
+    Trainer(cfg, straight).run()
+    Trainer(cfg, run, resume=True).run()
+    a, b = read_validation(run / "validation.csv"), read_validation(straight / "validation.csv")
+    assert a == b
+
+
+def _as_dict(cfg: Config) -> dict[str, Any]:
+    from uuvrl.learning.config import config_to_dict
+
+    return config_to_dict(cfg)
