@@ -138,6 +138,10 @@ class AlgoConfig:
     bc_iterations: int = _f(10, "BC gradient steps per episode (paper's T = 10)")
     bc_lr: float = _f(1e-3, "BC Adam learning rate lambda")
     bc_l2_coef: float = _f(1e-4, "coefficient c of c*||theta||^2 in eq. 13 (paper literal 0.5)")
+    bc_alpha: float = _f(2.5, "td3-bc: weight lambda of the normalised Q term (Fujimoto & Gu 2021)")
+    bc_weight: float = _f(1.0, "td3-bc: weight of the BC term on the PID's demonstrations at the handover")
+    bc_anneal_episodes: int = _f(0, "td3-bc: RL episodes over which the BC weight falls to 0 (0 = kept)")
+    q_filter: bool = _f(False, "td3-bc: clone only where Q(s, a_pid) > Q(s, pi(s)) (Nair et al. 2018)")
     residual_scale: float = _f(
         0.3, "residual-td3: bound of the learned correction, action = clip(PID + scale * actor, -1, 1) "
         "(action units; docs/learning.md)"

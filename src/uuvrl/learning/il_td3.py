@@ -45,9 +45,9 @@ class ILTD3:
     PHASES = ("imitation", "rl")
 
     def __init__(self, obs_dim: int, act_dim: int, cfg: AlgoConfig, seed: int = 0,
-                 speed: SpeedConfig | None = None) -> None:
+                 speed: SpeedConfig | None = None, td3_cls: type[TD3] = TD3) -> None:
         self.cfg = cfg
-        self.td3 = TD3(obs_dim, act_dim, cfg, seed, speed)
+        self.td3 = td3_cls(obs_dim, act_dim, cfg, seed, speed)
         self.bc = BehaviourCloning(
             self.td3.actor, cfg.bc_lr, cfg.bc_l2_coef, cfg.bc_batch_size, self.td3.speed.fused_adam
         )

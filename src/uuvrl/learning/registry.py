@@ -33,7 +33,7 @@ if TYPE_CHECKING:
 
 BUILTIN_MODULES: tuple[str, ...] = (
     "uuvrl.learning.il_td3", "uuvrl.learning.td3", "uuvrl.learning.ddpg", "uuvrl.learning.seeds",
-    "uuvrl.learning.residual",
+    "uuvrl.learning.residual", "uuvrl.learning.td3_bc",
 )
 """Modules that register the learners shipped with uuvrl (first look-up imports them)."""
 ENTRY_POINT_GROUP = "uuvrl.learners"

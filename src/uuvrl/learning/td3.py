@@ -152,7 +152,7 @@ class TD3:
             return
         self.n_critic_updates += 1
         if self.n_critic_updates % self.cfg.policy_delay == 0:
-            actor_loss = -self.qf(batch.obs, self.actor(batch.obs), members=1)[0].mean()
+            actor_loss = self.actor_loss(batch.obs)
             # gradients for the actor only: the critic's weight gradients are not computed
             grads = torch.autograd.grad(actor_loss, self._actor_params)
             for p, g in zip(self._actor_params, grads):
@@ -162,6 +162,10 @@ class TD3:
             self._stats[1] += actor_loss.detach()
             self._n_stats[1] += 1
             self.soft_update()
+
+    def actor_loss(self, obs: torch.Tensor) -> torch.Tensor:
+        """The deterministic policy gradient's loss ``-Q_1(s, pi(s))`` on a batch of ``obs``."""
+        return -self.qf(obs, self.actor(obs), members=1)[0].mean()
 
     @torch.no_grad()
     def soft_update(self) -> None:
