@@ -48,8 +48,8 @@ def test_q_filter_clones_only_where_the_expert_scores_higher() -> None:
     d_obs = torch.zeros(40, 2)
     high, low = torch.full((40, 1), 0.9), torch.full((40, 1), -0.9)
     td3.qf = _FixedCritic()  # type: ignore[assignment]  # prefers larger actions: Q = a
-    td3.demos = (d_obs, low)
-    assert float(td3.actor_loss(torch.zeros(32, 2)).detach()) == pytest.approx(0.0, abs=1e-7)  # expert worse: no BC
+    td3.demos = (d_obs, low)  # the expert's action scores lower: nothing is cloned
+    assert float(td3.actor_loss(torch.zeros(32, 2)).detach()) == pytest.approx(0.0, abs=1e-7)
     td3.demos = (d_obs, high)
     assert float(td3.actor_loss(torch.zeros(32, 2)).detach()) > 0.1  # expert better: cloned
 
