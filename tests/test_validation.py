@@ -94,3 +94,30 @@ def _as_dict(cfg: Config) -> dict[str, Any]:
     from uuvrl.learning.config import config_to_dict
 
     return config_to_dict(cfg)
+
+
+def test_residual_first_rl_episodes_stay_at_the_pid_level(tmp_path: Path) -> None:
+    """The handover the paper's IL-TD3 lacks: the residual learner's first RL episodes earn, per
+    step, within 10 % of what the PID earns on the same starts (its start is the PID)."""
+    from uuvrl.learning.validation import handover
+
+    run = tmp_path / "run"
+    cfg = config_from_dict({**_as_dict(_cfg(episodes=5, validate_every=0)),
+                            "env": {"task": "task1", "max_steps": 150}})
+    Trainer(cfg, run).run()
+    h = handover(run)
+    assert h["episodes"] == 5 and h["ratio"] <= 1.1, h  # warmup_steps 0: every episode is RL
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="the paper-faithful IL-TD3 loses the cloned PID at the handover")
+def test_paper_il_td3_first_rl_episodes_stay_at_the_pid_level(tmp_path: Path) -> None:
+    from uuvrl.learning.config import load_config
+    from uuvrl.learning.validation import handover
+
+    root = Path(__file__).resolve().parents[1]
+    cfg = load_config(root / "configs/paper/task1-il-td3.yaml",
+                      ["algo.m_min=3000", "train.episodes=10", "train.progress_bar=false",
+                       "train.tensorboard=false", "speed.compile=false"])
+    Trainer(cfg, tmp_path / "run").run()
+    assert handover(tmp_path / "run", first=5)["ratio"] <= 1.1

@@ -218,5 +218,39 @@ def episodes_to_beat_pid(run_dir: str | Path, expert_phases: frozenset[str] = fr
     return None
 
 
+def handover(run_dir: str | Path, first: int = 20,
+             expert_phases: frozenset[str] = frozenset({"imitation", "warmup"})) -> dict[str, float]:
+    """Does learning start from the PID's level? The mean reward per step of a run's first
+    ``first`` RL episodes (progress.csv) beside the paper PID's on the very same episodes (the
+    run's reset seeds, so the same starts, targets and drawn worlds), and their ratio
+    ``learner / pid`` (rewards are negative: 1.1 is 10 % worse than the PID)."""
+    from uuvrl.controllers.base import batch_info
+    from uuvrl.learning.run_folder import PROGRESS_FILE, read_progress, read_run_config
+    from uuvrl.learning.trainer import episode_seed, make_env, make_expert
+
+    run_dir = Path(run_dir)
+    cfg = read_run_config(run_dir)
+    progress = read_progress(run_dir / PROGRESS_FILE)
+    rl = [(int(e), float(r)) for e, ph, r in zip(progress["episode"], progress["phase"],
+                                                progress["mean_step_reward"])
+          if str(ph) not in expert_phases][:first]
+    if not rl:
+        raise ValueError(f"{run_dir}: no RL episodes in {PROGRESS_FILE}")
+    env = make_env(cfg)
+    pid = make_expert(env, "paper")
+    pid_means = []
+    for episode, _ in rl:
+        obs, info = env.reset(seed=episode_seed(cfg.train.seed, episode - 1))
+        pid.reset(1)
+        total, steps, done = 0.0, 0, False
+        while not done:
+            obs, r, term, trunc, info = env.step(pid.act(np.asarray(obs)[None], batch_info(info))[0])
+            total, steps, done = total + float(r), steps + 1, term or trunc
+        pid_means.append(total / steps)
+    learner, pid_level = float(np.mean([r for _, r in rl])), float(np.mean(pid_means))
+    return {"episodes": len(rl), "learner_step_reward": learner, "pid_step_reward": pid_level,
+            "ratio": learner / pid_level if pid_level else math.nan}
+
+
 __all__ = ["BEST_DIR", "LAST_DIR", "VALIDATION_COLUMNS", "VALIDATION_DOMAIN", "VALIDATION_FILE",
-           "Validator", "episodes_to_beat_pid", "read_validation", "validation_env_options"]
+           "Validator", "episodes_to_beat_pid", "handover", "read_validation", "validation_env_options"]
