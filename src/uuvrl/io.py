@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import hashlib
 import json
 import math
 import os
+import secrets
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -120,3 +123,43 @@ def write_table_csv(path: str | Path, header: Sequence[str], rows: NDArray[np.fl
     lines = [",".join(header)]
     lines.extend(",".join(repr(float(v)) for v in row) for row in np.asarray(rows))
     atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """A fresh temporary name beside ``path`` for a writer that takes a file name (safetensors,
+    ONNX, YAML dumpers); moved onto ``path`` when the block ends, removed if it raises, so
+    ``path`` is always either its old self or the whole new file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` via a temporary file and a rename (never half-written)."""
+    with atomic_path(path) as tmp:
+        tmp.write_bytes(data)
+
+
+def sha256_hex(data: bytes) -> str:
+    """The SHA-256 of ``data`` as 64 lower-case hex digits (the checksums in run folders)."""
+    return hashlib.sha256(data).hexdigest()
+
+
+def check_path_name(name: Any, what: str) -> str:
+    """``name`` if it is a single plain file or folder name, safe as one component of an output
+    path; a ValueError naming ``what`` for anything that could leave the output folder (empty,
+    ``.``, ``..``, path separators, NUL) or that is not text."""
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"{what} must be a non-empty name, got {name!r}")
+    seps = {"/", "\\", "\0", os.sep, *(x for x in (os.altsep,) if x)}
+    if name in (".", "..") or any(s in name for s in seps):
+        raise ValueError(f"{what} {name!r} must be a plain name (no path separators, not '.' or "
+                         "'..'): it names a folder inside the output folder")
+    return name

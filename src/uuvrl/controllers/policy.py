@@ -1,6 +1,8 @@
 """The ONNX policy behind the :class:`~uuvrl.controllers.base.Controller` protocol.
 
-- :class:`OnnxPolicy`: ``actor.onnx`` + ``policy.json`` run by onnxruntime only. This module does
+- :class:`OnnxPolicy`: ``actor.onnx`` + ``policy.json`` run by onnxruntime only; the file is
+  checked against the SHA-256 ``policy.json`` records for it (where it records one), and a
+  damaged or foreign file is a :class:`~uuvrl.io.FileFormatError` naming it. This module does
   not import torch, so the ONNX policy works where torch is not installed (the ``deploy`` extra).
 - :class:`PolicyController`: what every learned policy shares (observation width, batch
   bookkeeping, ``dt`` and thrust limits from ``policy.json``); the torch actor's controller,
@@ -13,6 +15,7 @@ thrust in newtons, which is divided back by the limits from ``policy.json``.
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -20,6 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from uuvrl.io import FileFormatError
 from uuvrl.policy_file import PolicyFile, read_policy_file
 
 FloatArray = NDArray[np.float64]
@@ -65,15 +69,29 @@ class OnnxPolicy(PolicyController):
         super().__init__(policy)
         import onnxruntime as ort
 
+        path = Path(onnx_path)
+        data = _read_checked(path, self.policy_file)
         opts = ort.SessionOptions()
         opts.intra_op_num_threads = 1
         opts.inter_op_num_threads = 1
-        self.session = ort.InferenceSession(str(onnx_path), opts, providers=["CPUExecutionProvider"])
-        inputs = self.session.get_inputs()
+        try:
+            self.session = ort.InferenceSession(data, opts, providers=["CPUExecutionProvider"])
+        except Exception as err:  # onnxruntime's InvalidProtobuf, Fail, InvalidGraph ...
+            first = str(err).strip().splitlines()[0] if str(err).strip() else ""
+            raise FileFormatError(f"{path}: not a readable ONNX model ({type(err).__name__}: {first})"
+                                  ) from None
+        inputs, outputs = self.session.get_inputs(), self.session.get_outputs()
         if len(inputs) != 1 or inputs[0].shape[-1] != self.obs_dim:
-            raise ValueError(
-                f"{onnx_path}: expected one input of width {self.obs_dim}, got "
+            raise FileFormatError(
+                f"{path}: expected one input of width {self.obs_dim}, got "
                 f"{[(i.name, i.shape) for i in inputs]}"
+            )
+        n_thr = len(self.thruster_names)
+        width = outputs[0].shape[-1] if len(outputs) == 1 and outputs[0].shape else None
+        if len(outputs) != 1 or (isinstance(width, int) and width != n_thr):
+            raise FileFormatError(
+                f"{path}: expected one output of width {n_thr} ({', '.join(self.thruster_names)}), "
+                f"got {[(o.name, o.shape) for o in outputs]}"
             )
         self._input = inputs[0].name
 
@@ -95,3 +113,26 @@ class OnnxPolicy(PolicyController):
 
     def act(self, obs: FloatArray, info: Mapping[str, Any] | None = None) -> FloatArray:
         return np.clip(self.thrust_n(obs) / self.thrust_limit_n, -1.0, 1.0)
+
+
+def _read_checked(path: Path, policy: PolicyFile) -> bytes:
+    """The bytes of the ONNX file ``path``, checked against the SHA-256 that ``policy.json``
+    records for a file of that name (``"sha256": {"actor.onnx": HEX}``; files without one are
+    taken as they are). Raises :class:`~uuvrl.io.FileFormatError` naming the file."""
+    if not path.exists():
+        raise FileNotFoundError(f"no such file: {path}")
+    if not path.is_file():
+        raise FileFormatError(f"{path}: is a folder, not an ONNX file")
+    data = path.read_bytes()
+    recorded = policy.extra.get("sha256")
+    if recorded is None:
+        return data
+    if not isinstance(recorded, Mapping) or not all(isinstance(v, str) for v in recorded.values()):
+        raise FileFormatError(f"policy.json beside {path}: field 'sha256' must map file names to "
+                              f"hex digests, got {recorded!r}")
+    expected = recorded.get(path.name)
+    if expected is not None and hashlib.sha256(data).hexdigest() != expected.lower():
+        raise FileFormatError(f"{path}: damaged: its SHA-256 differs from the one policy.json "
+                              "records for it (the file changed since it was exported, or belongs "
+                              "to another policy.json)")
+    return data

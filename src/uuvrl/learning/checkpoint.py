@@ -5,28 +5,34 @@ optimiser states, the replay buffer, every random stream (python, numpy, torch, 
 the buffer's generators) and the counters. There is no pickle anywhere: tensors are stored by
 safetensors and the rest is JSON in the file's ``__metadata__`` under ``"uuvrl"``. The file is
 written to a temporary name and moved into place with ``os.replace``, so a crash leaves the
-previous checkpoint whole.
+previous checkpoint whole. The file's metadata also holds a SHA-256 of its whole content
+(``"sha256"``, :func:`content_sha256`), checked on load: a checkpoint with flipped bytes is
+refused, naming the file, instead of resuming into different numbers.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
-import os
 import random
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
 import torch
-from safetensors import SafetensorError, safe_open
+from safetensors import safe_open
 from safetensors.torch import save_file
 
+from uuvrl.io import FileFormatError, atomic_path
 from uuvrl.learning.replay import ReplayBuffer
 
 CHECKPOINT_FORMAT = "uuvrl-checkpoint-1"
+CHECKSUM_KEY = "sha256"
+"""The metadata key of a safetensors file's :func:`content_sha256` (checkpoints and actors)."""
 
 
-class CheckpointError(ValueError):
+class CheckpointError(FileFormatError):
     """A checkpoint cannot be used: unreadable, of another format, or of another config."""
 
 
@@ -113,42 +119,83 @@ def restore(agent: Agent, replay: ReplayBuffer, tensors: dict[str, torch.Tensor]
         replay.load(tensors, meta["replay"])
         agent.load_counters(meta["agent"])
         torch.set_rng_state(tensors["rng.torch"].clone())
-    except (KeyError, RuntimeError, ValueError) as err:
-        raise CheckpointError(f"checkpoint does not fit this run: {err}") from None
-    py = meta["rng"]["python"]
-    random.setstate((py[0], tuple(py[1]), py[2]))
-    npst = meta["rng"]["numpy"]
-    np.random.set_state(  # noqa: NPY002
-        (npst[0], np.asarray(npst[1], dtype=np.uint32), *npst[2:]))
+        py = meta["rng"]["python"]
+        random.setstate((py[0], tuple(py[1]), py[2]))
+        npst = meta["rng"]["numpy"]
+        np.random.set_state(  # noqa: NPY002
+            (npst[0], np.asarray(npst[1], dtype=np.uint32), *npst[2:]))
+    except (KeyError, RuntimeError, ValueError, TypeError, IndexError) as err:
+        raise CheckpointError(f"checkpoint does not fit this run: {type(err).__name__}: {err}") from None
+
+
+def content_sha256(tensors: Mapping[str, torch.Tensor], metadata: Mapping[str, str]) -> str:
+    """SHA-256 of a safetensors file's content, independent of its byte layout: every metadata
+    entry except :data:`CHECKSUM_KEY`, then every tensor's name, dtype, shape and bytes, each in
+    name order."""
+    h = hashlib.sha256()
+    for key in sorted(metadata):
+        if key != CHECKSUM_KEY:
+            h.update(json.dumps([key, metadata[key]]).encode())
+    for name in sorted(tensors):
+        t = tensors[name].detach().cpu().contiguous()
+        h.update(json.dumps([name, str(t.dtype), list(t.shape)]).encode())
+        h.update(memoryview(t.reshape(-1).view(torch.uint8).numpy()))
+    return h.hexdigest()
+
+
+def write_safetensors(path: str | Path, tensors: Mapping[str, torch.Tensor],
+                      metadata: Mapping[str, str]) -> None:
+    """Write ``tensors`` and ``metadata`` with their :func:`content_sha256` under
+    :data:`CHECKSUM_KEY`, atomically (a temporary file in the same folder, then a rename)."""
+    meta = {**metadata, CHECKSUM_KEY: content_sha256(tensors, metadata)}
+    with atomic_path(path) as tmp:
+        save_file(dict(tensors), str(tmp), metadata=meta)
+
+
+def read_safetensors(path: str | Path, error: type[ValueError] = FileFormatError,
+                     kind: str = "safetensors file") -> tuple[dict[str, torch.Tensor], dict[str, str]]:
+    """(tensors, metadata) of a safetensors file, its checksum verified where it has one (files
+    written before checksums have none and load as they are). A missing file raises
+    FileNotFoundError; anything unreadable (truncated, a damaged header, tensor bytes that no
+    longer match the checksum) raises ``error`` naming the file (and ``kind``, what it should be)."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"no such file: {path}")
+    if not path.is_file():
+        raise error(f"{path}: is a folder, not a {kind}")
+    try:
+        with safe_open(str(path), framework="pt") as fh:
+            metadata = dict(fh.metadata() or {})
+            tensors = {k: fh.get_tensor(k) for k in fh.keys()}  # noqa: SIM118 (safe_open is no dict)
+    except Exception as err:  # safetensors, OS and torch errors alike: the file is unreadable
+        raise error(f"{path}: not a readable {kind} ({type(err).__name__}: {err})") from None
+    recorded = metadata.get(CHECKSUM_KEY)
+    if recorded is not None and recorded != content_sha256(tensors, metadata):
+        raise error(f"{path}: damaged: its content does not match the SHA-256 recorded in the "
+                    "file (tensor data or metadata changed since it was written)")
+    return tensors, metadata
 
 
 def save(path: str | Path, tensors: dict[str, torch.Tensor], meta: dict[str, Any]) -> None:
-    """Write a checkpoint atomically (temporary file in the same folder, then ``os.replace``)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    save_file(tensors, str(tmp), metadata={"uuvrl": json.dumps(meta)})
-    os.replace(tmp, path)
+    """Write a checkpoint atomically, with its checksum (:func:`write_safetensors`)."""
+    write_safetensors(path, tensors, {"uuvrl": json.dumps(meta)})
 
 
 def load(path: str | Path) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
-    """Read a checkpoint; :class:`CheckpointError` if it is missing, corrupt or of another format."""
+    """Read a checkpoint; :class:`CheckpointError` naming the file if it is missing, truncated,
+    damaged (checksum), or of another format."""
     path = Path(path)
     if not path.exists():
         raise CheckpointError(f"no checkpoint at {path}")
-    try:
-        with safe_open(str(path), framework="pt") as fh:
-            raw = (fh.metadata() or {}).get("uuvrl")
-            tensors = {k: fh.get_tensor(k) for k in fh.keys()}  # noqa: SIM118 (safe_open is no dict)
-    except (SafetensorError, OSError, ValueError, RuntimeError) as err:
-        raise CheckpointError(f"{path} is not a readable checkpoint ({err})") from None
+    tensors, metadata = read_safetensors(path, CheckpointError, "checkpoint")
+    raw = metadata.get("uuvrl")
     if raw is None:
         raise CheckpointError(f"{path} is a safetensors file but not a uuvrl checkpoint")
     try:
         meta = json.loads(raw)
     except json.JSONDecodeError as err:
         raise CheckpointError(f"{path}: checkpoint metadata is not valid JSON ({err})") from None
-    if meta.get("format") != CHECKPOINT_FORMAT:
-        raise CheckpointError(
-            f"{path}: checkpoint format {meta.get('format')!r}, expected {CHECKPOINT_FORMAT!r}"
-        )
+    if not isinstance(meta, dict) or meta.get("format") != CHECKPOINT_FORMAT:
+        found = meta.get("format") if isinstance(meta, dict) else meta
+        raise CheckpointError(f"{path}: checkpoint format {found!r}, expected {CHECKPOINT_FORMAT!r}")
     return tensors, meta

@@ -1,10 +1,12 @@
 """What a finished run hands on: ``actor.safetensors``, ``actor.onnx`` and ``policy.json``.
 
-- ``actor.safetensors``: the actor's weights, with its shape (obs_dim, act_dim, hidden) in the
-  file's metadata, loadable without pickle (:func:`load_actor`).
+- ``actor.safetensors``: the actor's weights, with its shape (obs_dim, act_dim, hidden) and a
+  SHA-256 of the content in the file's metadata, loadable without pickle (:func:`load_actor`,
+  which checks the checksum where the file has one).
 - ``actor.onnx``: the actor with the scaling to newtons inside: input ``obs`` (B, obs_dim)
   float32, output ``thrust_n`` (B, n_thr) = tanh(MLP(obs)) * limit. The graph is written
-  directly with ``onnx.helper`` (Gemm/Relu/Tanh/Mul), so it needs no torch exporter.
+  directly with ``onnx.helper`` (Gemm/Relu/Tanh/Mul), so it needs no torch exporter. Its
+  SHA-256 goes into ``policy.json`` (``"sha256": {"actor.onnx": HEX}``), checked on load.
 - ``policy.json``: what a user of the policy needs besides the weights: observation names and
   layout, thruster names and limits, dt, task and env options. The file belongs to
   :mod:`uuvrl.policy_file`; :func:`policy_metadata` and :func:`write_policy_json` are the
@@ -20,15 +22,15 @@ from typing import Any
 
 import numpy as np
 import torch
-from safetensors import safe_open
-from safetensors.torch import save_file
 from torch import nn
 
+from uuvrl.io import FileFormatError, atomic_write_bytes, sha256_hex
+from uuvrl.learning.checkpoint import read_safetensors, write_safetensors
 from uuvrl.learning.networks import Actor
 from uuvrl.policy_file import POLICY_FORMAT, PolicyFile
 
-__all__ = ["POLICY_FORMAT", "actor_onnx_model", "export_onnx", "load_actor", "policy_metadata",
-           "save_actor", "torch_thrust", "write_policy_json"]
+__all__ = ["POLICY_FORMAT", "actor_onnx_model", "export_onnx", "load_actor", "onnx_checksums",
+           "policy_metadata", "save_actor", "torch_thrust", "write_policy_json"]
 
 
 def _linears(actor: Actor) -> list[nn.Linear]:
@@ -36,26 +38,28 @@ def _linears(actor: Actor) -> list[nn.Linear]:
 
 
 def save_actor(actor: Actor, path: str | Path) -> None:
-    """Write the actor's weights and shape to a safetensors file (atomically)."""
-    path = Path(path)
+    """Write the actor's weights and shape to a safetensors file, with its checksum, atomically."""
     tensors = {k: v.detach().contiguous().clone() for k, v in actor.state_dict().items()}
     meta = {"obs_dim": str(actor.obs_dim), "act_dim": str(actor.act_dim),
             "hidden": json.dumps(list(actor.hidden))}
-    tmp = path.with_name(f".{path.name}.tmp")
-    save_file(tensors, str(tmp), metadata=meta)
-    tmp.replace(path)
+    write_safetensors(path, tensors, meta)
 
 
 def load_actor(path: str | Path) -> Actor:
-    """Rebuild an :class:`Actor` from :func:`save_actor`'s file."""
-    with safe_open(str(path), framework="pt") as fh:
-        meta = fh.metadata() or {}
-        try:
-            actor = Actor(int(meta["obs_dim"]), int(meta["act_dim"]), json.loads(meta["hidden"]))
-        except KeyError as err:
-            raise ValueError(f"{path}: not an actor file (metadata lacks {err.args[0]!r})") from None
-        state = {k: fh.get_tensor(k) for k in fh.keys()}  # noqa: SIM118 (safe_open is no dict)
-    actor.load_state_dict(state)
+    """Rebuild an :class:`Actor` from :func:`save_actor`'s file; a damaged file (checksum,
+    truncation, header) or one that is no actor raises :class:`~uuvrl.io.FileFormatError` naming
+    it, a missing one FileNotFoundError."""
+    state, meta = read_safetensors(path, FileFormatError, "actor file")
+    try:
+        actor = Actor(int(meta["obs_dim"]), int(meta["act_dim"]), json.loads(meta["hidden"]))
+    except KeyError as err:
+        raise FileFormatError(f"{path}: not an actor file (metadata lacks {err.args[0]!r})") from None
+    except (TypeError, ValueError) as err:
+        raise FileFormatError(f"{path}: not an actor file (bad shape metadata: {err})") from None
+    try:
+        actor.load_state_dict(state)
+    except RuntimeError as err:
+        raise FileFormatError(f"{path}: the weights do not fit the shape in its metadata ({err})") from None
     return actor.eval()
 
 
@@ -95,12 +99,18 @@ def actor_onnx_model(actor: Actor, thrust_limit_n: Sequence[float]) -> Any:
     return model
 
 
-def export_onnx(actor: Actor, thrust_limit_n: Sequence[float], path: str | Path) -> None:
-    """Write :func:`actor_onnx_model` to ``path`` (atomically)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_bytes(actor_onnx_model(actor, thrust_limit_n).SerializeToString())
-    tmp.replace(path)
+def export_onnx(actor: Actor, thrust_limit_n: Sequence[float], path: str | Path) -> str:
+    """Write :func:`actor_onnx_model` to ``path`` atomically; returns the file's SHA-256 (what
+    ``policy.json`` records under ``sha256``, :func:`onnx_checksums`)."""
+    data = actor_onnx_model(actor, thrust_limit_n).SerializeToString()
+    atomic_write_bytes(path, data)
+    return sha256_hex(data)
+
+
+def onnx_checksums(path: str | Path, sha256: str) -> dict[str, Any]:
+    """The ``policy.json`` entry that lets a reader check the ONNX file beside it:
+    ``{"sha256": {FILE_NAME: HEX}}`` (checked by :class:`uuvrl.controllers.policy.OnnxPolicy`)."""
+    return {"sha256": {Path(path).name: sha256}}
 
 
 def policy_metadata(

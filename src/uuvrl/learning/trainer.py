@@ -38,8 +38,14 @@ from uuvrl.controllers.base import Controller, batch_info
 from uuvrl.controllers.pid import PIDController
 from uuvrl.learning import checkpoint as ckpt
 from uuvrl.learning import registry
-from uuvrl.learning.config import Config, config_to_dict, dump_config, migrate_legacy_keys
-from uuvrl.learning.export import export_onnx, policy_metadata, save_actor, write_policy_json
+from uuvrl.learning.config import Config, config_to_dict, migrate_legacy_keys
+from uuvrl.learning.export import (
+    export_onnx,
+    onnx_checksums,
+    policy_metadata,
+    save_actor,
+    write_policy_json,
+)
 from uuvrl.learning.process import set_process_threads
 from uuvrl.learning.protocol import Learner, LearnerLanes, SeedLanes
 from uuvrl.learning.replay import ReplayBuffer
@@ -51,10 +57,12 @@ from uuvrl.learning.run_folder import (
     TENSORBOARD_DIR,
     ProgressRow,
     append_progress,
+    kept_progress,
     read_run_config,
     seed_dir,
     start_progress,
-    truncate_progress,
+    write_progress_rows,
+    write_run_config,
 )
 
 __all__ = ["CHECKPOINT_FILE", "EpisodeEnd", "ProgressRow", "Trainer", "episode_seed", "evaluate_actor",
@@ -122,7 +130,7 @@ def export_run(actor: torch.nn.Module, env: gymnasium.Env, cfg: Config, run_dir:
     actuated = np.asarray(u.actuated_thrusters)
     thrust_limit_n = np.asarray(u.vehicle.thrust_limit_n, dtype=np.float64)[actuated]
     save_actor(actor, run_dir / "actor.safetensors")  # type: ignore[arg-type]
-    export_onnx(actor, thrust_limit_n, run_dir / "actor.onnx")  # type: ignore[arg-type]
+    onnx_sha256 = export_onnx(actor, thrust_limit_n, run_dir / "actor.onnx")  # type: ignore[arg-type]
     engine = u.engine
     fields = registry.get(cfg.algo.name).policy_fields
     meta = policy_metadata(
@@ -134,6 +142,7 @@ def export_run(actor: torch.nn.Module, env: gymnasium.Env, cfg: Config, run_dir:
         extra={"observation_set": engine.observation, "vehicle": u.vehicle.name,
                "actuated_thrusters": [int(i) + 1 for i in actuated],
                "episodes": episodes, "env_steps": env_steps, "seed": cfg.train.seed,
+               **onnx_checksums("actor.onnx", onnx_sha256),
                **(fields(env, cfg) if fields is not None else {})},
     )
     write_policy_json(meta, run_dir / "policy.json")
@@ -225,6 +234,10 @@ class Trainer:
         self.lanes: SeedLanes = make_lanes(self.obs_dim, self.act_dim, cfg, seeds)
         self.wall_offset_s = 0.0
         """Wall time of the run before this process (resumed runs)."""
+        self._kept_rows: list[list[str]] = []
+        """A resumed run's progress rows up to its checkpoint (written back when it goes on)."""
+        self._files_written = False
+        """Whether :meth:`_write_run_files` has run (a resumed run writes nothing before)."""
         self._t0 = time.perf_counter()
         if resume:
             self._load_checkpoint()
@@ -264,17 +277,26 @@ class Trainer:
 
     # ---- checkpoints -------------------------------------------------------------------
     def _load_checkpoint(self) -> None:
-        tensors, meta = ckpt.load(self.checkpoint_path)
-        diff = _diff_keys(migrate_legacy_keys(meta.get("config", {})), config_to_dict(self.cfg))
+        """Restore the checkpoint and read the progress rows to keep; nothing is written here
+        (the run folder changes only once :meth:`run` records an episode or exports)."""
+        path = self.checkpoint_path
+        tensors, meta = ckpt.load(path)
+        saved = meta.get("config", {})
+        if not isinstance(saved, dict):
+            raise ckpt.CheckpointError(f"{path}: its config record is not a mapping")
+        diff = _diff_keys(migrate_legacy_keys(saved), config_to_dict(self.cfg))
         if diff:
-            raise ckpt.CheckpointError(
-                f"{self.checkpoint_path} was written by a different config: " + "; ".join(diff)
-            )
-        ckpt.restore(self.agent, self.replay, tensors, meta)
+            raise ckpt.CheckpointError(f"{path} was written by a different config: " + "; ".join(diff))
+        try:
+            episodes, env_steps = int(meta["episode"]), int(meta["env_steps"])
+            wall_s = float(meta["wall_s"])
+            ckpt.restore(self.agent, self.replay, tensors, meta)
+        except (KeyError, TypeError, ValueError) as err:
+            raise ckpt.CheckpointError(f"{path}: {err}") from None
         lane = self.lanes_state[0]
-        lane.episodes = int(meta["episode"])
-        lane.env_steps = int(meta["env_steps"])
-        self.wall_offset_s = float(meta["wall_s"])
+        self._kept_rows = kept_progress(lane.run_dir / PROGRESS_FILE, episodes)
+        lane.episodes, lane.env_steps = episodes, env_steps
+        self.wall_offset_s = wall_s
 
     def save_checkpoint(self, wall_s: float) -> None:
         tensors, meta = ckpt.capture(
@@ -372,6 +394,7 @@ class Trainer:
         row = ProgressRow(lane.episodes, lane.env_steps, end.phase, end.episode_return / end.steps,
                           end.episode_return, stats["bc_loss"], stats["critic_loss"],
                           stats["actor_loss"], stats["mean_q"], wall)
+        self._write_run_files()
         append_progress(lane.run_dir / PROGRESS_FILE, row)
         if lane.writer is not None:
             for k in PROGRESS_COLUMNS[3:9]:
@@ -394,17 +417,9 @@ class Trainer:
         """Train every seed to ``train.episodes``; returns the rows written by this call (with
         several seeds: in the order their episodes ended)."""
         cfg = self.cfg
-        self.run_dir.mkdir(parents=True, exist_ok=True)
-        dump_config(cfg, self.run_dir / CONFIG_FILE)
+        if not self.resume:
+            self._write_run_files()
         for lane in self.lanes_state:
-            lane.run_dir.mkdir(parents=True, exist_ok=True)
-            if lane.run_dir != self.run_dir:
-                dump_config(lane.cfg, lane.run_dir / CONFIG_FILE)
-            path = lane.run_dir / PROGRESS_FILE
-            if self.resume and path.exists():
-                truncate_progress(path, lane.episodes)
-            else:
-                start_progress(path)
             lane.writer = self._tensorboard(lane)
         bar = self._progress_bar()
         self._t0 = time.perf_counter()
@@ -423,6 +438,26 @@ class Trainer:
                     lane.writer.close()
         self.export()
         return rows
+
+    def _write_run_files(self) -> None:
+        """``config.yaml`` of the run (and of each seed) and ``progress.csv``: a header for a new
+        run, the rows up to the checkpoint for a resumed one; each written atomically, once. A
+        resumed run calls this when its first episode ends (or it exports), so a resume that
+        fails before leaves the run folder's files as they were."""
+        if self._files_written:
+            return
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        write_run_config(self.cfg, self.run_dir / CONFIG_FILE)
+        for lane in self.lanes_state:
+            lane.run_dir.mkdir(parents=True, exist_ok=True)
+            if lane.run_dir != self.run_dir:
+                write_run_config(lane.cfg, lane.run_dir / CONFIG_FILE)
+            path = lane.run_dir / PROGRESS_FILE
+            if self.resume:
+                write_progress_rows(path, self._kept_rows)
+            else:
+                start_progress(path)
+        self._files_written = True
 
     def _tensorboard(self, lane: Lane) -> Any:
         if not self.cfg.train.tensorboard:
@@ -445,6 +480,7 @@ class Trainer:
     # ---- export ----------------------------------------------------------------------------
     def export(self) -> None:
         """Write each seed's actor.safetensors, actor.onnx and policy.json into its run folder."""
+        self._write_run_files()
         for s, lane in enumerate(self.lanes_state):
             actor = lane.final_actor if lane.final_actor is not None else self.lanes.actor_of(s)
             export_run(actor, lane.env, lane.cfg, lane.run_dir, lane.episodes, lane.env_steps)

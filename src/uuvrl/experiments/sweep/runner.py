@@ -30,8 +30,8 @@ from uuvrl.experiments.scenarios import load_scenario
 from uuvrl.experiments.sweep.spec import RunSpec, as_spec
 from uuvrl.experiments.timeseries import FILE_NAME as TIMESERIES_FILE
 from uuvrl.experiments.timeseries import write_timeseries
+from uuvrl.io import check_path_name, write_json
 from uuvrl.io import read_json as io_read_json
-from uuvrl.io import write_json
 from uuvrl.learning.config import Config, config_to_dict
 
 RESULT_FILE = "result.json"
@@ -131,7 +131,7 @@ def _evaluate_run(spec: RunSpec, run_dir: Path, result: dict[str, Any], t0: floa
     for name in spec.scenarios:
         sc = load_scenario(name)
         records, metrics = evaluate(loaded, sc, spec.eval_episodes, spec.eval_seed, label)
-        sdir = run_dir / "eval" / sc.name
+        sdir = run_dir / "eval" / check_path_name(sc.name, f"scenario name (of {name!r})")
         write_json(sdir / "metrics.json", metrics)
         write_timeseries(sdir / TIMESERIES_FILE, records[0])
         evals[sc.name] = {**metrics["mean"], "terminated_episodes":

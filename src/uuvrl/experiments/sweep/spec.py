@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from uuvrl.io import check_path_name
 from uuvrl.learning.config import Config, config_from_dict, config_to_dict, load_config
 from uuvrl.tasks.ids import TASK_SPECS
 
@@ -34,7 +35,8 @@ class RunSpec:
     (``kind="evaluate"``, e.g. ``pid``), then evaluate it on ``scenarios``."""
 
     run_id: str
-    """Folder name under ``OUT/runs``; unique in a sweep, stable when the grid grows."""
+    """Folder name under ``OUT/runs``; unique in a sweep, stable when the grid grows; a plain
+    name (no path separators, not ``.`` or ``..``: checked, so no run writes outside ``OUT``)."""
     kind: str = "train"
     base: str | None = None
     """Training config file (absolute path); None = the config defaults."""
@@ -56,6 +58,12 @@ class RunSpec:
     """Train runs with the same non-empty key that differ only in consecutive ``train.seed`` are
     trained together as one seed batch (``train.n_seeds``, docs/speed.md) on every backend; each
     seed still gets its own run folder and result. Not part of the fingerprint."""
+
+    def __post_init__(self) -> None:
+        try:
+            check_path_name(self.run_id, "run id")
+        except ValueError as err:
+            raise GridError(str(err)) from None
 
     def config(self) -> Config:
         """The resolved training :class:`~uuvrl.learning.config.Config` (``kind="train"`` only)."""
