@@ -72,8 +72,9 @@ def run(args: argparse.Namespace) -> int:
         if table:
             print(f"best of {len(table)} trials by {metric} (mean over seeds): {table[0]}")
     render_sweep_report(out)
-    print(f"{summary['ok']} ok, {summary['failed']} failed ({summary['skipped']} skipped as done); "
-          f"wrote {out}/results.csv, summary.json, REPORT.md")
+    wrote = ("no run succeeded: kept the earlier results.csv, summary.json and REPORT.md"
+             if summary.get("kept_earlier_results") else f"wrote {out}/results.csv, summary.json, REPORT.md")
+    print(f"{summary['ok']} ok, {summary['failed']} failed ({summary['skipped']} skipped as done); {wrote}")
     for f in summary["failures"]:
         print(f"  FAILED {f['run_id']}: {f['error']}", file=sys.stderr)
     return 1 if summary["failed"] else 0

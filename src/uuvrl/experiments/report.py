@@ -48,6 +48,7 @@ from uuvrl.experiments.sweep import (
     RESULT_FILE,
     RUNS_DIR,
     collect_results,
+    keeps_earlier_results,
     machine_info,
     read_json,
     result_rows,
@@ -86,13 +87,19 @@ def _group_key(row: Mapping[str, Any]) -> tuple[Any, ...]:
 
 
 def render_sweep_report(out_dir: str | Path) -> Path:
-    """``results.csv``, ``training.png`` and ``REPORT.md`` for any sweep folder."""
+    """``results.csv``, ``training.png`` and ``REPORT.md`` for any sweep folder. A folder whose
+    runs have all failed but that holds an earlier report keeps it, and its ``results.csv``, as
+    they were (:func:`~uuvrl.experiments.sweep.keeps_earlier_results`)."""
     from uuvrl.experiments.plotting import plot_training
 
     out = Path(out_dir)
+    path = out / "REPORT.md"
     results = collect_results(out)
-    rows = result_rows(results)
-    write_rows_csv(out / "results.csv", rows)
+    keep = keeps_earlier_results(out, results)
+    if keep and path.exists():
+        return path
+    if not keep:
+        write_rows_csv(out / "results.csv", result_rows(results))
     ok = [r for r in results if r.get("status") == "ok"]
     failed = [r for r in results if r.get("status") != "ok"]
     groups: dict[tuple[Any, ...], list[dict[str, Any]]] = {}
@@ -147,7 +154,6 @@ def render_sweep_report(out_dir: str | Path) -> Path:
                               if k not in ("trial", "objective", "n_seeds", "seeds", "run_ids", "error"))
             err = f" (failed: {t['error']})" if t.get("error") else ""
             lines.append(f"| {t['trial']} | {t['objective']:.4g} | {t['n_seeds']} | {point}{err} |")
-    path = out / "REPORT.md"
     atomic_write_text(path, "\n".join(lines) + "\n")
     return path
 

@@ -60,6 +60,7 @@ from uuvrl.experiments.sweep.progress import Progress
 from uuvrl.experiments.sweep.results import (
     BASE_COLUMNS,
     collect_results,
+    keeps_earlier_results,
     machine_info,
     read_rows_csv,
     result_rows,
@@ -99,7 +100,8 @@ __all__ = [
     "BackendOptions", "BatchRunner", "GridError", "LocalBackend", "Progress", "RayBackend",
     "RunSpec", "Runner", "SearchBackend", "SweepBackend", "baseline_spec", "collect_results",
     "completed_result", "default_workers", "expand_grid", "failed_result", "get_backend",
-    "load_grid", "machine_info", "read_json", "read_rows_csv", "record_failure", "result_rows",
+    "keeps_earlier_results", "load_grid", "machine_info", "read_json", "read_rows_csv",
+    "record_failure", "result_rows",
     "run_batch_safely", "run_dir_of", "run_id_for", "run_local", "run_one", "run_ray",
     "run_safely", "run_seed_batch", "run_specs", "run_sweep", "run_tune_search",
     "same_fingerprint", "sample_search", "search_table", "seed_batches", "set_values",

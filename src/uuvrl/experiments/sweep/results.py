@@ -136,18 +136,27 @@ def machine_info() -> dict[str, Any]:
     return info
 
 
+def keeps_earlier_results(out_dir: str | Path, results: Sequence[Mapping[str, Any]]) -> bool:
+    """Whether a sweep's ``results`` leave the folder's tables and report as they were: not one
+    of them is ok, and the folder holds the ``results.csv`` of an earlier sweep (a sweep whose
+    every run fails replaces nothing; the failures are in each run's ``error.json``)."""
+    return not any(r.get("status") == "ok" for r in results) and (Path(out_dir) / "results.csv").exists()
+
+
 def write_summary(out_dir: str | Path, results: Sequence[Mapping[str, Any]],
                   meta: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """``results.csv`` + ``summary.json`` (counts, failures with errors, meta) in ``out_dir``; the
-    same form for every backend. Returns the summary."""
+    same form for every backend. Returns the summary; where :func:`keeps_earlier_results`, the
+    files are left as they were and the summary says ``kept_earlier_results: true``."""
     out = Path(out_dir)
-    rows = result_rows(results)
-    write_rows_csv(out / "results.csv", rows)
     failed = [{"run_id": r["run_id"], "error": r.get("error"), "traceback": r.get("traceback", "")}
               for r in results if r.get("status") != "ok"]
     summary = {"runs": len(results), "ok": sum(r.get("status") == "ok" for r in results),
                "failed": len(failed), "skipped": sum(bool(r.get("skipped")) for r in results),
                "failures": failed, "run_ids": [r["run_id"] for r in results], **dict(meta or {})}
+    if keeps_earlier_results(out, results):
+        return {**summary, "kept_earlier_results": True}
+    write_rows_csv(out / "results.csv", result_rows(results))
     write_json(out / "summary.json", summary)
     return summary
 
