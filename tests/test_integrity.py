@@ -316,3 +316,81 @@ def test_run_ids_and_names_that_could_leave_the_output_folder_are_refused(name: 
     with pytest.raises(ValueError, match="scenario name"):
         check_path_name(name, "scenario name")
     assert check_path_name("task1-normal..v2", "scenario name") == "task1-normal..v2"
+
+
+# ---- kill -9, then --resume: the numbers of a straight run ---------------------------------------
+KILLER = """
+import os, signal, sys
+from pathlib import Path
+from uuvrl.learning import run_folder, trainer
+from uuvrl.learning.config import apply_overrides, load_config
+
+how, out, root = sys.argv[1], sys.argv[2], sys.argv[3]
+cfg = apply_overrides(load_config(Path(root) / "configs/paper/task1-il-td3.yaml"), sys.argv[4:])
+append, save = trainer.append_progress, trainer.Trainer.save_checkpoint
+
+def die():
+    os.kill(os.getpid(), signal.SIGKILL)
+
+def half_row(path, row):  # the 5th row cut off mid-line (checkpoint at 4)
+    if row.episode == 5:
+        with path.open("a") as fh:
+            fh.write("5,100,rl,-0.")
+            fh.flush()
+        die()
+    append(path, row)
+
+def checkpoint_then_die(self, wall_s):  # dies while writing the checkpoint of episode 4
+    if self.episode == 4:
+        (self.run_dir / ".checkpoint.safetensors.1.x.tmp").write_bytes(b"partial")
+        die()
+    save(self, wall_s)
+
+t = trainer.Trainer(cfg, out)
+if how == "mid-row":
+    trainer.append_progress = half_row
+elif how == "mid-checkpoint":
+    trainer.Trainer.save_checkpoint = checkpoint_then_die
+else:  # between episodes: at the start of the 4th (checkpoint at 2, rows 1..3 written)
+    real, n = t.run_episode, [0]
+    def dying():
+        n[0] += 1
+        if n[0] == 4:
+            die()
+        return real()
+    t.run_episode = dying
+t.run()
+"""
+
+
+@pytest.fixture(scope="module")
+def straight(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    run = tmp_path_factory.mktemp("straight") / "run"
+    Trainer(small("train.episodes=5"), run).run()
+    return run
+
+
+@pytest.mark.slow  # one python process per case (torch import, Numba cache)
+@pytest.mark.parametrize("how", ["between-episodes", "mid-row", "mid-checkpoint"])
+def test_kill_9_then_resume_equals_a_straight_run(straight: Path, tmp_path: Path, how: str) -> None:
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    run = tmp_path / "run"
+    env = {**os.environ, "PYTHONPATH": str(ROOT / "src")}
+    proc = subprocess.run([sys.executable, "-c", KILLER, how, str(run), str(ROOT), *SMALL,
+                           "train.episodes=5"], env=env, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == -signal.SIGKILL, proc.stderr
+    assert not (run / "actor.onnx").exists()
+    Trainer(small("train.episodes=5"), run, resume=True).run()
+
+    def numbers(folder: Path) -> list[list[str]]:
+        rows = [r.split(",") for r in (folder / "progress.csv").read_text().splitlines()]
+        return [r[:-1] for r in rows]  # all but wall_s
+
+    assert numbers(run) == numbers(straight) and len(numbers(run)) == 6
+    assert (run / "actor.onnx").read_bytes() == (straight / "actor.onnx").read_bytes()
+    a, b = load_actor(run / "actor.safetensors"), load_actor(straight / "actor.safetensors")
+    assert all(torch.equal(x, y) for x, y in zip(a.parameters(), b.parameters()))
