@@ -134,7 +134,8 @@ def test_a_resume_that_fails_in_its_first_episode_leaves_config_and_progress(
         trained: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     run = copy_run(trained, tmp_path / "run")
     before = files(run)
-    trainer = Trainer(small("train.episodes=4"), run, resume=True)  # every check passes
+    # every check passes; TensorBoard on (a resumable key), so the resume has events to write
+    trainer = Trainer(small("train.episodes=4", "train.tensorboard=true"), run, resume=True)
 
     def failing(self: Trainer) -> None:
         raise RuntimeError("the physics went non-finite")
@@ -143,9 +144,11 @@ def test_a_resume_that_fails_in_its_first_episode_leaves_config_and_progress(
     with pytest.raises(RuntimeError, match="non-finite"):
         trainer.run()
     assert files(run) == before  # config.yaml still says 2 episodes, progress.csv holds both rows
+    assert not (run / "tb").exists()
     monkeypatch.undo()
-    Trainer(small("train.episodes=3"), run, resume=True).run()  # and the run still goes on
-    assert load_config(run / "config.yaml").train.episodes == 3
+    Trainer(small("train.episodes=3", "train.tensorboard=true"), run, resume=True).run()
+    assert load_config(run / "config.yaml").train.episodes == 3  # the run still goes on
+    assert list((run / "tb").iterdir())
     assert len((run / "progress.csv").read_text().splitlines()) == 4
 
 

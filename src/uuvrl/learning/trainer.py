@@ -394,7 +394,7 @@ class Trainer:
         row = ProgressRow(lane.episodes, lane.env_steps, end.phase, end.episode_return / end.steps,
                           end.episode_return, stats["bc_loss"], stats["critic_loss"],
                           stats["actor_loss"], stats["mean_q"], wall)
-        self._write_run_files()
+        self._write_run_files(writers=True)
         append_progress(lane.run_dir / PROGRESS_FILE, row)
         if lane.writer is not None:
             for k in PROGRESS_COLUMNS[3:9]:
@@ -418,9 +418,7 @@ class Trainer:
         several seeds: in the order their episodes ended)."""
         cfg = self.cfg
         if not self.resume:
-            self._write_run_files()
-        for lane in self.lanes_state:
-            lane.writer = self._tensorboard(lane)
+            self._write_run_files(writers=True)
         bar = self._progress_bar()
         self._t0 = time.perf_counter()
         rows: list[ProgressRow] = []
@@ -439,11 +437,12 @@ class Trainer:
         self.export()
         return rows
 
-    def _write_run_files(self) -> None:
+    def _write_run_files(self, writers: bool) -> None:
         """``config.yaml`` of the run (and of each seed) and ``progress.csv``: a header for a new
-        run, the rows up to the checkpoint for a resumed one; each written atomically, once. A
-        resumed run calls this when its first episode ends (or it exports), so a resume that
-        fails before leaves the run folder's files as they were."""
+        run, the rows up to the checkpoint for a resumed one; each written atomically, once, and
+        with ``writers`` the TensorBoard writers opened (closed by :meth:`run`). A resumed run
+        calls this when its first episode ends (or it exports), so a resume that fails before
+        leaves the run folder as it was."""
         if self._files_written:
             return
         self.run_dir.mkdir(parents=True, exist_ok=True)
@@ -457,6 +456,8 @@ class Trainer:
                 write_progress_rows(path, self._kept_rows)
             else:
                 start_progress(path)
+            if writers:
+                lane.writer = self._tensorboard(lane)
         self._files_written = True
 
     def _tensorboard(self, lane: Lane) -> Any:
@@ -480,7 +481,7 @@ class Trainer:
     # ---- export ----------------------------------------------------------------------------
     def export(self) -> None:
         """Write each seed's actor.safetensors, actor.onnx and policy.json into its run folder."""
-        self._write_run_files()
+        self._write_run_files(writers=False)
         for s, lane in enumerate(self.lanes_state):
             actor = lane.final_actor if lane.final_actor is not None else self.lanes.actor_of(s)
             export_run(actor, lane.env, lane.cfg, lane.run_dir, lane.episodes, lane.env_steps)
