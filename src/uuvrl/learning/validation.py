@@ -128,20 +128,23 @@ class Validator:
         self.best_score = math.inf
         self.best_episode = -1
         self.last_score = math.nan
+        self._kept: list[dict[str, str]] | None = None
 
-    def restore(self, episodes: int) -> None:
-        """On resume: keep the rows up to ``episodes`` and the best score among them."""
-        if not self.path.exists():
-            return
-        rows = read_validation(self.path)
-        kept = [r for r in rows if int(r["episode"]) <= episodes]
-        write_validation(self.path, kept)
-        for r in kept:
+    def resume_from(self, episodes: int) -> None:
+        """On resume, before anything is written: keep the rows up to ``episodes`` (the
+        checkpoint's) and the best score among them; :meth:`start` writes them back."""
+        self._kept = []
+        if self.path.exists():
+            self._kept = [r for r in read_validation(self.path) if int(r["episode"]) <= episodes]
+        for r in self._kept:
             if float(r["score"]) < self.best_score:
                 self.best_score, self.best_episode = float(r["score"]), int(r["episode"])
 
     def start(self) -> None:
-        if not self.path.exists():
+        """Write the file's header (a new run) or the kept rows (a resumed one)."""
+        if self._kept is not None:
+            write_validation(self.path, self._kept)
+        elif not self.path.exists():
             write_validation(self.path, [])
 
     def __call__(self, actor: torch.nn.Module, episode: int, env_steps: int, phase: str) -> bool:
