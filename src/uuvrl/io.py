@@ -1,17 +1,21 @@
-"""Small, validated file formats: thrust logs in, state logs out (CSV), written atomically."""
+"""Small, validated file formats: thrust logs in, state logs out (CSV), written atomically; the
+one YAML reader (:func:`load_yaml`: duplicated keys refused, every error naming the file)."""
 
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
 import os
+import re
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 from numpy.typing import NDArray
 
 
@@ -26,7 +30,8 @@ def read_thrust_csv(path: str | Path, thruster_names: Sequence[str]) -> NDArray[
     """
     path = Path(path)
     names = list(thruster_names)
-    with path.open(newline="") as fh:
+    text = read_text(path, "thrust log")
+    with io.StringIO(text, newline="") as fh:
         reader = csv.reader(fh)
         try:
             header = [h.strip() for h in next(reader)]
@@ -92,16 +97,16 @@ def read_json(path: str | Path, error: type[ValueError] = FileFormatError) -> An
     not UTF-8 text or not valid JSON raises ``error`` (a ValueError) naming the file and, for
     JSON, the line and column."""
     p = Path(path)
-    if not p.exists():
-        raise FileNotFoundError(f"no such file: {p}")
-    if not p.is_file():
-        raise error(f"{p}: is a folder, not a JSON file")
     try:
-        return json.loads(p.read_text(encoding="utf-8"))
-    except UnicodeDecodeError:
-        raise error(f"{p}: not a UTF-8 text file") from None
+        text = read_text(p, "JSON file")
+    except FileFormatError as err:
+        raise error(str(err)) from None
+    try:
+        return json.loads(text)
     except json.JSONDecodeError as err:
         raise error(f"{p}: not valid JSON ({err.msg} at line {err.lineno}, column {err.colno})") from None
+    except RecursionError:
+        raise error(f"{p}: JSON nested too deeply") from None
 
 
 def write_json(path: str | Path, data: Any) -> None:
@@ -120,3 +125,92 @@ def write_table_csv(path: str | Path, header: Sequence[str], rows: NDArray[np.fl
     lines = [",".join(header)]
     lines.extend(",".join(repr(float(v)) for v in row) for row in np.asarray(rows))
     atomic_write_text(path, "\n".join(lines) + "\n")
+
+
+MAX_TEXT_BYTES = 64 * 2**20
+"""Largest text file (configs, scenarios, grids, logs) the readers take, bytes."""
+
+
+def read_text(path: str | Path, what: str = "file") -> str:
+    """The UTF-8 text of a file. A missing path raises FileNotFoundError naming it; a folder, a
+    device or fifo, a file over :data:`MAX_TEXT_BYTES` or one that is not UTF-8 text raises
+    :class:`FileFormatError` naming the file and ``what`` it should have been."""
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"{what} {p} does not exist")
+    if p.is_dir():
+        raise FileFormatError(f"{p}: is a folder, expected a {what}")
+    if p.is_file() and p.stat().st_size > MAX_TEXT_BYTES:
+        raise FileFormatError(f"{p}: {p.stat().st_size} bytes; a {what} may hold at most "
+                              f"{MAX_TEXT_BYTES} bytes")
+    with p.open("rb") as fh:  # a fifo or device is read to at most the limit
+        data = fh.read(MAX_TEXT_BYTES + 1)
+    if len(data) > MAX_TEXT_BYTES:
+        raise FileFormatError(f"{p}: more than {MAX_TEXT_BYTES} bytes; not a {what}")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise FileFormatError(f"{p}: not UTF-8 text (byte {err.start}); expected a {what}") from None
+    if "\x00" in text:
+        raise FileFormatError(f"{p}: holds NUL bytes (a binary file?); expected a {what}")
+    return text
+
+
+_FLOAT_1_2 = re.compile(r"^[-+]?(?:[0-9][0-9_]*)?(?:\.[0-9_]*)?[eE][-+]?[0-9]+$")
+"""YAML 1.2 floats that YAML 1.1 (PyYAML) reads as text: ``1e-4``, ``3E5`` (no dot)."""
+
+
+class StrictYamlLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that refuses a key given twice in one mapping (instead of keeping
+    the last) and reads ``1e-4`` as the number it looks like (YAML 1.2)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: dict[Any, int] = {}
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue
+            key = self.construct_object(key_node, deep=True)
+            try:
+                hash(key)
+            except TypeError:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"a mapping key must be a plain value, got {key!r}",
+                    key_node.start_mark) from None
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"key {key!r} is given twice (lines {seen[key]} and "
+                    f"{key_node.start_mark.line + 1}); give each key once", key_node.start_mark)
+            seen[key] = key_node.start_mark.line + 1
+        return super().construct_mapping(node, deep=deep)
+
+
+StrictYamlLoader.yaml_implicit_resolvers = {
+    k: list(v) for k, v in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+StrictYamlLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_1_2, list("-+0123456789."))
+
+
+def load_yaml(source: str | Path, what: str, *, text: str | None = None, empty_ok: bool = False
+              ) -> Any:
+    """The data of a YAML file ``source`` (or of ``text``, with ``source`` naming it in errors).
+
+    Every problem raises :class:`FileFormatError` naming ``source`` and ``what`` it is: not UTF-8,
+    not valid YAML (with line and column), a key given twice, nesting too deep, and, unless
+    ``empty_ok``, an empty document (0 bytes, only comments, ``/dev/null``). A missing file
+    raises FileNotFoundError."""
+    if text is None:
+        text = read_text(source, what)
+    try:
+        data = yaml.load(text, Loader=StrictYamlLoader)  # a SafeLoader subclass
+    except yaml.MarkedYAMLError as err:
+        mark = err.problem_mark or err.context_mark
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        why = err.problem or err.context or "syntax error"
+        raise FileFormatError(f"{source}: not valid YAML{where}: {why}") from None
+    except yaml.YAMLError as err:
+        raise FileFormatError(f"{source}: not valid YAML: {err}") from None
+    except RecursionError:
+        raise FileFormatError(f"{source}: YAML nested too deeply") from None
+    if data is None and not empty_ok:
+        raise FileFormatError(f"{source}: empty {what} (no settings, only comments or nothing); "
+                              "give at least one key")
+    return data

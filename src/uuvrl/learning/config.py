@@ -20,6 +20,7 @@ from typing import Any, Literal
 
 import yaml
 
+from uuvrl.io import FileFormatError, load_yaml
 from uuvrl.tasks.ids import TASK_KEYS, task_spec
 
 COMPILE_AUTO_UPDATES = 20_000
@@ -27,11 +28,54 @@ COMPILE_AUTO_UPDATES = 20_000
 TASKS = TASK_KEYS
 
 
-def _f(default: Any, doc: str) -> Any:
-    """A dataclass field with a default (copied if mutable) and its doc line."""
+def _f(default: Any, doc: str, lo: float | None = None, hi: float | None = None, *,
+       lo_open: bool = False) -> Any:
+    """A dataclass field with a default (copied if mutable), its doc line and, for numbers, its
+    allowed range ``[lo, hi]`` (``(lo, hi]`` with ``lo_open``; each entry of a list of numbers)."""
+    meta: dict[str, Any] = {"doc": doc}
+    if lo is not None or hi is not None:
+        meta["range"] = (lo, hi, lo_open)
     if isinstance(default, (list, dict)):
-        return field(default_factory=lambda d=default: type(d)(d), metadata={"doc": doc})  # type: ignore[misc]
-    return field(default=default, metadata={"doc": doc})
+        return field(default_factory=lambda d=default: type(d)(d), metadata=meta)  # type: ignore[misc]
+    return field(default=default, metadata=meta)
+
+
+MAX_ENV_STEPS = 10**9
+"""Most env steps a run may plan (``train.episodes * env.max_steps * train.n_seeds``)."""
+MAX_REPLAY_TRANSITIONS = 5 * 10**7
+"""Most replay transitions held at once (``algo.buffer_size * train.n_seeds``)."""
+
+
+def range_text(spec: tuple[float | None, float | None, bool]) -> str:
+    """``(0, 1]``, ``[1, 1000]``, ``>= 0`` for a field's range."""
+    lo, hi, lo_open = spec
+    if hi is None:
+        return f"{'>' if lo_open else '>='} {lo:g}"
+    if lo is None:
+        return f"<= {hi:g}"
+    return f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
+
+
+def check_fields(obj: Any, section: str) -> None:
+    """Every number of a config section finite and within its field's range; raises ValueError
+    naming ``section.key``, the value and the range."""
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        items = value if isinstance(value, tuple) else (value,)
+        spec = f.metadata.get("range")
+        for v in items:
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                continue
+            allowed = f"; allowed: {range_text(spec)}" if spec else ""
+            if isinstance(v, float) and not math.isfinite(v):
+                raise ValueError(f"config key '{section}.{f.name}' = {v!r} is not a finite number"
+                                 f"{allowed}")
+            if spec is None:
+                continue
+            lo, hi, lo_open = spec
+            if (lo is not None and (v <= lo if lo_open else v < lo)) or (hi is not None and v > hi):
+                raise ValueError(f"config key '{section}.{f.name}' = {v!r} is out of range; "
+                                 f"allowed: {range_text(spec)}")
 
 
 @dataclass(frozen=True)
@@ -44,8 +88,9 @@ class EnvConfig:
     current: str | None = _f(None, "ocean current profile name (e.g. paper-task1); null = none")
     faults: tuple[str, ...] = _f((), "thruster faults as THRUSTER:EFFICIENCY[@ONSET_S] (e.g. 4:0.5)")
     observation: str | None = _f(None, "observation layout name; null = the env's default")
-    dt: float | None = _f(None, "control period, s; null = the task's default (0.1 / 0.5)")
-    max_steps: int = _f(600, "steps per episode M (paper 600)")
+    dt: float | None = _f(None, "control period, s; null = the task's default (0.1 / 0.5)", 0, 10,
+                          lo_open=True)
+    max_steps: int = _f(600, "steps per episode M (paper 600)", 1, 100_000)
     early_termination: bool | None = _f(
         None, "end episodes in the reward's terminal case; null = env default (on for random)"
     )
@@ -65,6 +110,7 @@ class EnvConfig:
                 get_task(task_spec(self.task).name, self.task_params)
             except (TypeError, ValueError) as err:
                 raise ValueError(f"env.task_params: {err}") from None
+        check_fields(self, "env")
 
     def make_kwargs(self) -> dict[str, Any]:
         """Keyword arguments for ``gymnasium.make`` (nulls left to the env's defaults)."""
@@ -89,37 +135,45 @@ class AlgoConfig:
     """Algorithm hyper-parameters (paper eq. 26 / Table 1 unless a doc line says otherwise)."""
 
     name: str = _f("il-td3", "learner: a name in uuvrl.learning.registry (il-td3, td3, ddpg, ...)")
-    actor_hidden: tuple[int, ...] = _f((300, 200, 100), "actor MLP hidden sizes")
-    critic_hidden: tuple[int, ...] = _f((400, 300, 200), "critic MLP hidden sizes")
-    gamma: float = _f(0.99, "discount gamma")
-    tau: float = _f(0.005, "soft target update rate xi")
-    actor_lr: float = _f(1e-3, "actor Adam learning rate in RL, alpha")
-    critic_lr: float = _f(1e-3, "critic Adam learning rate, beta")
-    batch_size: int = _f(100, "RL mini-batch size N")
-    buffer_size: int = _f(120_000, "replay capacity m_max (FIFO)")
-    exploration_noise: float = _f(0.1, "std of Gaussian exploration noise sigma on actions in [-1, 1]")
-    policy_noise: float = _f(0.3, "std of target policy smoothing noise sigma~ (TD3)")
-    noise_clip: float = _f(0.5, "clip c of the target smoothing noise")
-    policy_delay: int = _f(2, "critic updates per actor + target update f (DDPG: 1)")
+    actor_hidden: tuple[int, ...] = _f((300, 200, 100), "actor MLP hidden sizes", 1, 4096)
+    critic_hidden: tuple[int, ...] = _f((400, 300, 200), "critic MLP hidden sizes", 1, 4096)
+    gamma: float = _f(0.99, "discount gamma", 0, 1, lo_open=True)
+    tau: float = _f(0.005, "soft target update rate xi", 0, 1, lo_open=True)
+    actor_lr: float = _f(1e-3, "actor Adam learning rate in RL, alpha", 0, 1, lo_open=True)
+    critic_lr: float = _f(1e-3, "critic Adam learning rate, beta", 0, 1, lo_open=True)
+    batch_size: int = _f(100, "RL mini-batch size N", 1, 100_000)
+    buffer_size: int = _f(120_000, "replay capacity m_max (FIFO)", 1, 10**7)
+    exploration_noise: float = _f(0.1, "std of Gaussian exploration noise sigma on actions in [-1, 1]",
+                                   0, 10)
+    policy_noise: float = _f(0.3, "std of target policy smoothing noise sigma~ (TD3)", 0, 10)
+    noise_clip: float = _f(0.5, "clip c of the target smoothing noise", 0, 10)
+    policy_delay: int = _f(2, "critic updates per actor + target update f (DDPG: 1)", 1, 1000)
     twin_critics: bool = _f(True, "clipped double-Q with two critics (DDPG: false)")
     target_smoothing: bool = _f(True, "target policy smoothing noise (DDPG: false)")
-    updates_per_step: int = _f(4, "critic updates per env step (paper's 4; actor gets 4/f)")
-    m_min: int = _f(60_000, "IL-TD3: transitions gathered by the PID (with BC) before TD3 starts")
+    updates_per_step: int = _f(4, "critic updates per env step (paper's 4; actor gets 4/f)", 1, 1000)
+    m_min: int = _f(60_000, "IL-TD3: transitions gathered by the PID (with BC) before TD3 starts",
+                    0, 10**7)
     critic_warmup_updates: int = _f(
         0, "IL-TD3: critic-only updates on the demonstrations when the RL phase starts, before the "
-        "actor's first RL update (0 = the paper's Algorithm 1; docs/learning.md)"
+        "actor's first RL update (0 = the paper's Algorithm 1; docs/learning.md)", 0, 10**7
     )
-    warmup_steps: int = _f(6_000, "TD3/DDPG: uniform-random action steps before learning")
-    bc_batch_size: int = _f(64, "BC mini-batch size K")
-    bc_iterations: int = _f(10, "BC gradient steps per episode (paper's T = 10)")
-    bc_lr: float = _f(1e-3, "BC Adam learning rate lambda")
-    bc_l2_coef: float = _f(1e-4, "coefficient c of c*||theta||^2 in eq. 13 (paper literal 0.5)")
+    warmup_steps: int = _f(6_000, "TD3/DDPG: uniform-random action steps before learning", 0, 10**7)
+    bc_batch_size: int = _f(64, "BC mini-batch size K", 1, 100_000)
+    bc_iterations: int = _f(10, "BC gradient steps per episode (paper's T = 10)", 0, 100_000)
+    bc_lr: float = _f(1e-3, "BC Adam learning rate lambda", 0, 1, lo_open=True)
+    bc_l2_coef: float = _f(1e-4, "coefficient c of c*||theta||^2 in eq. 13 (paper literal 0.5)", 0, 1000)
     residual_scale: float = _f(
         0.3, "residual-td3: bound of the learned correction, action = clip(PID + scale * actor, -1, 1) "
-        "(action units; docs/learning.md)"
+        "(action units; docs/learning.md)", 0, 2, lo_open=True
     )
     def __post_init__(self) -> None:
         from uuvrl.learning import registry  # the learners' own checks (e.g. DDPG's switches)
+
+        for key in ("actor_hidden", "critic_hidden"):
+            if not 1 <= len(getattr(self, key)) <= 16:
+                raise ValueError(f"config key 'algo.{key}' = {list(getattr(self, key))}: give 1 to "
+                                 "16 layer sizes")
+        check_fields(self, "algo")
 
         # without torch the config still reads back (reports); training will say why it cannot
         with contextlib.suppress(registry.LearnerUnavailable):
@@ -170,22 +224,24 @@ class SpeedConfig:
 class TrainConfig:
     """Run length, seeding, logging and checkpointing."""
 
-    episodes: int = _f(400, "training episodes T (paper: 400 task 1, 200 task 2)")
-    seed: int = _f(0, "seed of every random stream (python, numpy, torch, env, replay)")
+    episodes: int = _f(400, "training episodes T (paper: 400 task 1, 200 task 2)", 1, 10**6)
+    seed: int = _f(0, "seed of every random stream (python, numpy, torch, env, replay)", 0, 2**32 - 1)
     expert: str = _f("paper", "IL-TD3 expert: 'paper' (the paper's PID for the task) or a named "
                      "controller: pid, pid-tuned, lqr, mpc (options as NAME:KEY=VALUE,...)")
-    checkpoint_every: int = _f(10, "episodes between checkpoints (0 = only at the end)")
-    torch_threads: int = _f(1, "torch.set_num_threads for this process")
+    checkpoint_every: int = _f(10, "episodes between checkpoints (0 = only at the end)", 0, 10**6)
+    torch_threads: int = _f(1, "torch.set_num_threads for this process", 1, 1024)
     sim_threads: int = _f(
-        1, "numba.set_num_threads for the simulator (idle OpenMP workers spin and slow torch)"
+        1, "numba.set_num_threads for the simulator (idle OpenMP workers spin and slow torch)", 1, 1024
     )
     n_seeds: int = _f(
-        1, "seeds train.seed.. trained in lockstep as one batch, into RUN_DIR/seed-N (docs/speed.md)"
+        1, "seeds train.seed.. trained in lockstep as one batch, into RUN_DIR/seed-N (docs/speed.md)",
+        1, 1000
     )
     tensorboard: bool = _f(True, "write TensorBoard events to RUN_DIR/tb")
     progress_bar: bool = _f(True, "show a tqdm progress bar")
 
     def __post_init__(self) -> None:
+        check_fields(self, "train")
         if self.episodes < 1:
             raise ValueError(f"train.episodes must be >= 1, got {self.episodes}")
         for key in ("torch_threads", "sim_threads", "n_seeds"):
@@ -201,6 +257,18 @@ class Config:
     algo: AlgoConfig = field(default_factory=AlgoConfig, metadata={"doc": "algorithm"})
     train: TrainConfig = field(default_factory=TrainConfig, metadata={"doc": "run"})
     speed: SpeedConfig = field(default_factory=SpeedConfig, metadata={"doc": "training speed"})
+
+    def __post_init__(self) -> None:
+        steps = self.train.episodes * self.env.max_steps * self.train.n_seeds
+        if steps > MAX_ENV_STEPS:
+            raise ValueError(
+                f"train.episodes * env.max_steps * train.n_seeds = {steps} env steps; at most "
+                f"{MAX_ENV_STEPS} (lower train.episodes or env.max_steps)")
+        held = self.algo.buffer_size * self.train.n_seeds
+        if held > MAX_REPLAY_TRANSITIONS:
+            raise ValueError(
+                f"algo.buffer_size * train.n_seeds = {held} replay transitions; at most "
+                f"{MAX_REPLAY_TRANSITIONS} fit in memory")
 
     def planned_updates(self) -> int:
         """TD3 updates of a full-length run (upper bound: episodes of ``max_steps`` steps, the
@@ -321,7 +389,10 @@ def _coerce(value: Any, tp: Any, key: str) -> Any:
         raise bad
     if tp is float:
         if isinstance(value, (int, float)) and not isinstance(value, bool):
-            return float(value)
+            try:
+                return float(value)
+            except OverflowError:
+                raise ValueError(f"config key {key!r}: {value} is too large for a number") from None
         raise bad
     if tp is str:
         if isinstance(value, str):
@@ -388,7 +459,12 @@ def parse_override(text: str) -> tuple[str, Any]:
     if (name in hints and "string" in _type_name(hints[name]) and raw
             and raw[0] not in "[{'\"" and raw not in ("null", "~")):
         return key, raw
-    return key, yaml.safe_load(raw) if raw else None
+    if not raw:
+        return key, None
+    try:
+        return key, load_yaml(f"--set {text!r}", "value", text=raw, empty_ok=True)
+    except FileFormatError as err:
+        raise ValueError(f"{err} (the value after '=' is read as YAML; quote text)") from None
 
 
 def apply_overrides(cfg: Config, overrides: list[str] | tuple[str, ...]) -> Config:
@@ -414,13 +490,10 @@ def apply_overrides(cfg: Config, overrides: list[str] | tuple[str, ...]) -> Conf
 
 
 def load_config(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Config:
-    """Read a YAML config file and apply ``overrides``."""
+    """Read a YAML config file and apply ``overrides``. An empty file, a key given twice, text that
+    is not YAML and any value out of its range are refused naming the file and the key."""
     p = Path(path)
-    with p.open(encoding="utf-8") as fh:
-        try:
-            data = yaml.safe_load(fh)
-        except yaml.YAMLError as err:
-            raise ValueError(f"{p}: not valid YAML: {err}") from None
+    data = load_yaml(p, "config file")
     try:
         cfg = config_from_dict(data)
     except ValueError as err:
@@ -440,5 +513,7 @@ def keys_table() -> str:
         for f in dataclasses.fields(cls):
             factory: Any = f.default_factory
             default = f.default if f.default is not dataclasses.MISSING else factory()
-            rows.append(f"| `{section}.{f.name}` | `{default!r}` | {f.metadata.get('doc', '')} |")
+            spec = f.metadata.get("range")
+            allowed = f" (allowed: {range_text(spec)})" if spec else ""
+            rows.append(f"| `{section}.{f.name}` | `{default!r}` | {f.metadata.get('doc', '')}{allowed} |")
     return "\n".join(rows)
