@@ -124,12 +124,22 @@ def test_non_finite_state_names_vehicle_state_and_step() -> None:
     sim = Simulator(odin())
     x = np.zeros((3, 6))
     x[2, 4] = np.nan
-    with pytest.raises(SimulationError, match=r"step 17: vehicle 2, p = nan"):
+    with pytest.raises(SimulationError,
+                       match=r"step 17 \(t = 0 s\) of vehicle model 'odin' \(batch row 2\): p = nan"):
         sim.step(x, np.zeros((3, 4)), step_index=17)
-    with pytest.raises(SimulationError, match=r"vehicle 1, F3"):
+    with pytest.raises(SimulationError, match=r"batch row 1\): F3"):
         bad = np.zeros((3, 4))
         bad[1, 2] = np.inf
         sim.step(np.zeros((3, 6)), bad)
+
+
+def test_state_that_overflows_names_the_inputs_of_the_step() -> None:
+    sim = Simulator(odin())
+    x = np.zeros((1, 6))
+    x[0, 0] = x[0, 3] = 1e300
+    with pytest.raises(SimulationError, match=r"after step 4 \(t = 0.4 s\).*inputs of the step: "
+                       r"state \[z=1e\+300.*thrust command \[F1=0"):
+        sim.step(x, np.zeros((1, 4)), t=0.4, step_index=4)
 
 
 def test_non_finite_parameter_is_rejected() -> None:
@@ -198,7 +208,7 @@ def test_out_buffers_are_written_and_fresh_results_are_not_reused() -> None:
 def test_non_finite_after_the_step_is_reported() -> None:
     x = np.zeros((2, 6))
     x[1, 3] = 1e200  # w |w| overflows in the heave damping
-    with pytest.raises(SimulationError, match=r"non-finite state after step 3: vehicle 1, "):
+    with pytest.raises(SimulationError, match=r"non-finite state after step 3 .*\(batch row 1\): "):
         Simulator(odin()).step(x, np.zeros((2, 4)), step_index=3)
 
 

@@ -224,8 +224,9 @@ class EpisodeEngine:
                 f"option 'initial_state' must have 6 values {list(TASK_STATE_NAMES)} or "
                 f"{nx} values {list(self.vehicle.state_names)} (one row or {self.n}), got shape {arr.shape}"
             )
-        if not np.isfinite(rows).all():
-            raise ValueError(f"option 'initial_state' must be finite, got {value!r}")
+        if not np.isfinite(rows).all() or np.abs(rows).max(initial=0.0) > MAX_ABS_START:
+            raise ValueError(f"option 'initial_state' must be finite and within +/-{MAX_ABS_START:g} "
+                             f"(m, rad, m/s, rad/s), got {value!r}")
         if rows.shape[1] == nx:
             return rows
         full = np.zeros((rows.shape[0], nx))
@@ -234,6 +235,9 @@ class EpisodeEngine:
 
     def _target_rows(self, value: Any) -> FloatArray:
         arr = np.array(value, dtype=np.float64, ndmin=1)
+        if not np.isfinite(arr).all() or np.abs(arr).max(initial=0.0) > MAX_ABS_START:
+            raise ValueError(f"option 'target' must be finite and within +/-{MAX_ABS_START:g} "
+                             f"(m, rad), got {value!r}")
         n = arr.shape[0] if arr.ndim == 2 else 1
         if n not in (1, self.n):
             raise ValueError(f"option 'target' needs one row or {self.n}, got shape {arr.shape}")
@@ -427,6 +431,11 @@ def _positive(name: str, value: Any) -> float:
             or not math.isfinite(value) or value <= 0:
         raise ValueError(f"option {name!r} must be a finite number > 0, got {value!r}")
     return float(value)
+
+
+MAX_ABS_START = 1e4
+"""Largest magnitude of an explicit start state or target entry (m, rad, m/s, rad/s): beyond
+it the model's squares overflow and the episode's metrics would not be finite."""
 
 
 def _noise_std(value: Any, obs_dim: int) -> FloatArray:

@@ -409,14 +409,17 @@ class Simulator:
         if chooser is not None:
             chooser.record(threads, time.perf_counter() - start)
         if bad >= 0:
-            self._raise_non_finite(int(bad), n, (x, cmd, out.state), step_index)
+            self._raise_non_finite(int(bad), n, (x, cmd, out.state), step_index, t, tau_ext)
         return out
 
     def _raise_non_finite(
         self, code: int, n: int, arrays: tuple[FloatArray, FloatArray, FloatArray],
-        step_index: NDArray[Any] | int | None,
+        step_index: NDArray[Any] | int | None, t: FloatArray | None = None,
+        tau_ext: FloatArray | None = None,
     ) -> None:
-        """Raise the :class:`SimulationError` for the kernel's code (see ``rk4_kernel``)."""
+        """Raise the :class:`SimulationError` for the kernel's code (see ``rk4_kernel``): the
+        vehicle model, batch row, step and time, the entry, and for a state that became
+        non-finite the inputs that fed the step (start state, thrust command, current)."""
         v = self.vehicle
         width = max(v.n_state, v.n_thrusters)
         kind, rest = divmod(code, n * width)
@@ -428,9 +431,15 @@ class Simulator:
         else:
             step = str(int(np.broadcast_to(np.asarray(step_index), (n,))[i]))
         when = "after" if kind == 2 else "at the start of"
-        raise SimulationError(
-            f"non-finite {what} {when} step {step}: vehicle {i}, {names[j]} = {arrays[kind][i, j]}"
-        )
+        time_s = "" if t is None else f" (t = {float(np.asarray(t).reshape(-1)[i % np.size(t)]):g} s)"
+        model = getattr(v, "name", None) or type(v).__name__
+        text = (f"non-finite {what} {when} step {step}{time_s} of vehicle model {model!r} "
+                f"(batch row {i}): {names[j]} = {arrays[kind][i, j]}")
+        if kind == 0:
+            text += " (the state given at the start: check the initial state)"
+        elif kind == 2:
+            text += "; inputs of the step: " + _inputs_text(v, arrays[0][i], arrays[1][i], tau_ext, i)
+        raise SimulationError(text)
 
     def rollout(
         self, state0: FloatArray, thrust_cmd_n: FloatArray, t0: float = 0.0
@@ -452,6 +461,23 @@ class Simulator:
             states[k + 1] = x
             applied[k] = res.thrust_applied_n
         return states, applied
+
+
+def _inputs_text(v: Vehicle, x: FloatArray, cmd: FloatArray, tau_ext: FloatArray | None,
+                 i: int) -> str:
+    """The start state, thrust command and current force of one row, largest first flagged."""
+    state = ", ".join(f"{n}={val:.3g}" for n, val in zip(v.state_names, x))
+    thrust = ", ".join(f"{n}={val:.3g}" for n, val in zip(v.thruster_names, cmd))
+    text = f"state [{state}], thrust command [{thrust}] N"
+    if tau_ext is not None and np.size(tau_ext):
+        force = np.asarray(tau_ext)  # (N, stages, n_tau): the force at the step start
+        cur = force[min(i, force.shape[0] - 1), 0] if force.ndim == 3 else np.ravel(force)
+        if np.any(cur != 0) or not np.isfinite(cur).all():
+            text += f", current force [{', '.join(f'{val:.3g}' for val in np.ravel(cur)[:6])}]"
+    big = max(float(np.max(np.abs(x))), float(np.max(np.abs(cmd))) if cmd.size else 0.0)
+    if big > 1e6:
+        text += f" (an input of magnitude {big:.3g}: outside what the model is valid for)"
+    return text
 
 
 def as_kernel_array(arr: object) -> FloatArray:

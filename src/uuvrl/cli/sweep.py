@@ -10,6 +10,7 @@ HELP = "run a grid of training runs (config fields x seeds x scenarios) locally 
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    from uuvrl.cli import bounded_float, positive_int
     from uuvrl.experiments.sweep import BACKENDS
 
     p.add_argument("grid", type=Path, help="grid file (see configs/sweeps/ and docs/experiments.md)")
@@ -18,20 +19,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "or seed batch")
     p.add_argument("--address", default=None,
                    help="Ray cluster address (e.g. auto or ray://HOST:10001); default: start a local Ray")
-    p.add_argument("--workers", type=int, default=None,
-                   help="parallel runs (local: processes, default = the cores; ray: CPUs of a local Ray)")
-    p.add_argument("--cpus-per-run", type=float, default=1.0,
-                   help="Ray CPUs per task, a run or a seed batch (default 1)")
+    p.add_argument("--workers", type=positive_int(1024), default=None,
+                   help="parallel runs, 1..1024 (local: processes, default = the cores; ray: CPUs "
+                        "of a local Ray)")
+    p.add_argument("--cpus-per-run", type=bounded_float(0.0, 1024.0, lo_open=True), default=1.0,
+                   help="Ray CPUs per task, a run or a seed batch, in (0, 1024] (default 1)")
     p.add_argument("--out", type=Path, default=None,
                    help="output folder (default out/sweeps/GRID-NAME); a shared path for a Ray cluster")
     p.add_argument("--dry-run", action="store_true", help="list the runs and exit")
 
 
 def run(args: argparse.Namespace) -> int:
+    import re
     import sys
 
-    from uuvrl.cli import CLIError
+    from uuvrl.cli import CLIError, check_out_folder
     from uuvrl.experiments.report import render_sweep_report
+    from uuvrl.experiments.scenarios import safe_name
     from uuvrl.experiments.sweep import (
         BackendOptions,
         SearchBackend,
@@ -46,7 +50,11 @@ def run(args: argparse.Namespace) -> int:
     grid, specs = load_grid(args.grid)
     if args.workers is not None and args.workers < 1:
         raise CLIError(f"--workers must be >= 1, got {args.workers}")
-    out: Path = args.out or Path("out/sweeps") / str(grid.get("name") or args.grid.stem)
+    if args.out is None:  # the grid's name (checked by load_grid) or the file's, made safe
+        name = str(grid.get("name") or re.sub(r"[^A-Za-z0-9._+-]+", "-", args.grid.stem).strip(".-"))
+        out: Path = Path("out/sweeps") / safe_name(name or "sweep", "grid name")
+    else:
+        out = check_out_folder(args.out)
     if args.dry_run:
         for s in specs:
             print(f"{s.run_id}: {s.kind} {dict(s.params)} on {list(s.scenarios)}")

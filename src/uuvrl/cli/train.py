@@ -25,6 +25,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--seed", type=int, help="train.seed")
     parser.add_argument("--episodes", type=int, help="train.episodes (with --resume: train on to N)")
+    parser.add_argument("--check", action="store_true",
+                        help="check the config, the overrides and --out, print the run, write nothing")
     parser.add_argument("--out", type=Path, help="run folder (default runs/TASK-ALGO-seedN)")
     parser.add_argument("--resume", action="store_true",
                         help="continue the run in --out from its last checkpoint")
@@ -51,7 +53,7 @@ def restart_with_spinning_workers(cfg: Config, argv: list[str] | None) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from uuvrl.cli import CLIError
+    from uuvrl.cli import CLIError, check_out_folder
     from uuvrl.learning.checkpoint import CheckpointError
     from uuvrl.learning.config import load_config
     from uuvrl.learning.trainer import Trainer
@@ -77,8 +79,13 @@ def run(args: argparse.Namespace) -> int:
     if args.episodes is not None:
         overrides.append(f"train.episodes={args.episodes}")
     cfg = load_config(config_path, overrides)
+    out = check_out_folder(args.out or Path("runs") / f"{cfg.env.task}-{cfg.algo.name}-seed{cfg.train.seed}")
+    if args.check:
+        print(f"{config_path}: ok: {cfg.algo.name} on {cfg.env.task}, {cfg.train.episodes} episodes "
+              f"of {cfg.env.max_steps} steps, {cfg.train.n_seeds} seed(s) from {cfg.train.seed}, "
+              f"into {out}")
+        return 0
     restart_with_spinning_workers(cfg, getattr(args, "_restart_argv", None))
-    out = args.out or Path("runs") / f"{cfg.env.task}-{cfg.algo.name}-seed{cfg.train.seed}"
     try:
         trainer = Trainer(cfg, out, resume=args.resume)
     except CheckpointError as err:

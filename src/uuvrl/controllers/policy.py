@@ -76,6 +76,13 @@ class OnnxPolicy(PolicyController):
                 f"{[(i.name, i.shape) for i in inputs]}"
             )
         self._input = inputs[0].name
+        outputs = self.session.get_outputs()
+        width = outputs[0].shape[-1] if outputs and outputs[0].shape else None
+        if len(outputs) != 1 or (isinstance(width, int) and width != len(self.thruster_names)):
+            raise ValueError(
+                f"{onnx_path}: expected one output of width {len(self.thruster_names)} (the "
+                f"thrusters of policy.json), got {[(o.name, o.shape) for o in outputs]}"
+            )
 
     @classmethod
     def from_run(cls, run_dir: str | Path) -> OnnxPolicy:

@@ -30,6 +30,7 @@ from uuvrl.experiments.scenarios import Scenario
 from uuvrl.experiments.stats import reduction
 from uuvrl.policy_file import PolicyFile, read_policy_file
 from uuvrl.rollout import EpisodeRecord, run_episode
+from uuvrl.simulator import SimulationError
 from uuvrl.tasks import get_task
 from uuvrl.tasks.ids import env_task, task_spec
 
@@ -201,7 +202,39 @@ def _env_for(loaded: LoadedController, scenario: Scenario) -> Any:
         # keep the scenario's duration (its default 600 steps at the task's own period)
         kwargs["max_steps"] = max(1, round(scenario.n_steps * scenario.control_period_s / opts["dt"]))
     kwargs.update(opts)
-    return gym.make(scenario.env_id, **kwargs)
+    env = gym.make(scenario.env_id, **kwargs)
+    if loaded.policy is not None:
+        try:
+            check_policy_fits_env(loaded.policy, env, loaded.source)
+        except ValueError:
+            env.close()
+            raise
+    return env
+
+
+def check_policy_fits_env(policy: PolicyFile, env: Any, source: str) -> None:
+    """Raise ValueError naming ``source``'s policy.json where it does not describe ``env``: the
+    observation and action widths, the thrusters the actions drive and their thrust limits (the
+    file's limits map actions to newtons, so they must be the vehicle's)."""
+    obs_dim = int(np.prod(env.observation_space.shape))
+    act_dim = int(np.prod(env.action_space.shape))
+    where = f"{source}: policy.json"
+    if (policy.obs_dim, policy.act_dim) != (obs_dim, act_dim):
+        raise ValueError(f"{where} describes {policy.obs_dim} observations -> {policy.act_dim} "
+                         f"actions, the env {env.spec.id if env.spec else ''} has {obs_dim} -> {act_dim}")
+    u = env.unwrapped
+    vehicle = getattr(u, "vehicle", None)
+    actuated = getattr(u, "actuated_thrusters", None)
+    if vehicle is None or actuated is None:
+        return
+    names = [vehicle.thruster_names[i] for i in actuated]
+    if list(policy.thruster_names) != names:
+        raise ValueError(f"{where}: field 'action.names' is {list(policy.thruster_names)}, the env "
+                         f"drives thrusters {names} of vehicle {vehicle.name!r}")
+    limits = [float(vehicle.thrust_limit_n[i]) for i in actuated]
+    if not all(math.isclose(a, b, rel_tol=1e-6) for a, b in zip(policy.thrust_limit_n, limits)):
+        raise ValueError(f"{where}: field 'action.thrust_limit_n' is {list(policy.thrust_limit_n)} N, "
+                         f"vehicle {vehicle.name!r} has {limits} N for {names}")
 
 
 def evaluate(
@@ -218,7 +251,12 @@ def evaluate(
     per = []
     for k in range(episodes):
         ctrl.seconds.clear()
-        rec = run_episode(ctrl, env, seed=seed + k, label=name)
+        try:
+            rec = run_episode(ctrl, env, seed=seed + k, label=name)
+        except SimulationError as err:
+            env.close()
+            raise SimulationError(f"scenario {scenario.name!r}, controller {name}, episode {k + 1} "
+                                  f"(seed {seed + k}): {err}") from None
         records.append(rec)
         m = episode_metrics(rec, windows={"scenario": scenario.window})
         m["compute_ms"] = ctrl.percentiles_ms()

@@ -16,20 +16,25 @@ errors are averaged. Named scenarios (PAPER_NOTES):
 Task 1 runs 60 s at 0.1 s; its errors are averaged over [10, 60] s (the paper quotes "from 10
 to 60 s" for IL-TD3 under current). Task 2 runs 600 steps of 0.5 s (300 s); errors over the
 whole run.
+
+A scenario file is checked field by field before anything runs: ``name`` a plain file name
+(letters, digits, ``._+-``; it names output folders), every number finite, ``duration_s`` in
+(0, 1e5] s, ``dt`` in (0, 10] s, at most 10^6 steps, start and target depths within
++/-1000 m, angles within +/-pi rad, rates within +/-10 (m/s, rad/s), sensor noise in [0, 100].
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from uuvrl.ocean import CURRENT_NAMES
+from uuvrl.io import load_yaml
+from uuvrl.ocean import CURRENT_NAMES, make_current
 from uuvrl.tasks.ids import TASK_SPECS, task_spec
 from uuvrl.thrusters import ThrusterFault
 
@@ -41,6 +46,29 @@ TASK_ENV_IDS: dict[tuple[str, str], str] = {
 
 class ScenarioError(ValueError):
     """A scenario (name or file) is invalid; the message names the field and what is allowed."""
+
+
+MAX_DURATION_S = 1e5
+"""Longest scenario, s."""
+MAX_STEPS = 10**6
+"""Most control steps of a scenario (``duration_s / dt``)."""
+MAX_DT_S = 10.0
+"""Longest control period, s."""
+STATE_BOUNDS = (1000.0, math.pi, math.pi, 10.0, 10.0, 10.0)
+"""Largest magnitude of each task-state entry ``[z, phi, theta, w, p, q]`` at the start (m, rad,
+rad, m/s, rad/s, rad/s); the target ``[z, phi, theta]`` takes the first three."""
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]{0,99}")
+"""A name that is safe as one folder or file name (no ``/``, no leading dot, at most 100)."""
+
+
+def safe_name(value: Any, what: str) -> str:
+    """``value`` if it is a plain name (:data:`NAME_PATTERN`, no ``..``), else ValueError naming
+    ``what``: names from files become folder names, so none may climb out of ``--out``."""
+    text = value if isinstance(value, str) else None
+    if text is None or not NAME_PATTERN.fullmatch(text) or ".." in text:
+        raise ValueError(f"{what} {value!r} must be a plain name: 1-100 letters, digits or ._+- "
+                         "(no '/', no '..', not starting with '.')")
+    return text
 
 
 @dataclass(frozen=True)
@@ -146,11 +174,35 @@ def _numbers(key: str, value: Any, length: int | None, src: str) -> tuple[float,
     return tuple(float(v) for v in value)
 
 
-def _positive(key: str, value: Any, src: str) -> float:
+def _positive(key: str, value: Any, src: str, hi: float) -> float:
     ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-    if not ok or value <= 0:
-        raise ScenarioError(f"{src}: field '{key}' must be a number > 0, got {value!r}")
+    if not ok or not 0 < value <= hi:
+        raise ScenarioError(f"{src}: field '{key}' must be a number in (0, {hi:g}], got {value!r}")
     return float(value)
+
+
+def _bounded(key: str, values: tuple[float, ...], bounds: Sequence[float], src: str) -> None:
+    names = ("z", "phi", "theta", "w", "p", "q")
+    for name, v, b in zip(names, values, bounds):
+        if abs(v) > b:
+            raise ScenarioError(f"{src}: field '{key}': {name} = {v!r} is out of range; allowed: "
+                                f"[-{b:g}, {b:g}]")
+
+
+def _plain_numbers(key: str, mapping: Mapping[str, Any], src: str) -> dict[str, Any]:
+    """A mapping of names to finite numbers (or lists of them), |v| <= 1e6."""
+    out: dict[str, Any] = {}
+    for k, v in mapping.items():
+        items = v if isinstance(v, (list, tuple)) else [v]
+        if isinstance(v, str) and key == "current_params":  # e.g. trig: sin
+            out[str(k)] = v
+            continue
+        if not items or not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                                and math.isfinite(x) and abs(x) <= 1e6 for x in items):
+            raise ScenarioError(f"{src}: field '{key}.{k}' must be a finite number (or a list of "
+                                f"them) within +/-1e6, got {v!r}")
+        out[str(k)] = tuple(v) if isinstance(v, list) else v
+    return out
 
 
 def _fault_text(item: Any, src: str) -> str:
@@ -178,7 +230,11 @@ def scenario_from_dict(data: Mapping[str, Any], src: str = "scenario") -> Scenar
     unknown = sorted(set(data) - set(_FIELDS))
     if unknown:
         raise ScenarioError(f"{src}: unknown field(s) {unknown}; allowed are {sorted(_FIELDS)}")
-    kw: dict[str, Any] = {"name": str(data.get("name", Path(src).stem))}
+    try:
+        name = safe_name(data.get("name", Path(src).stem), "field 'name'")
+    except ValueError as err:
+        raise ScenarioError(f"{src}: {err}") from None
+    kw: dict[str, Any] = {"name": name}
     task = data.get("task", "depth-attitude")
     vehicle = data.get("vehicle", "odin")
     if (task, vehicle) not in TASK_ENV_IDS:
@@ -188,11 +244,13 @@ def scenario_from_dict(data: Mapping[str, Any], src: str = "scenario") -> Scenar
         )
     kw["task"], kw["vehicle"] = task, vehicle
     if data.get("initial_state") is not None:
-        kw["initial_state"] = _numbers("initial_state", data["initial_state"], None, src)
+        kw["initial_state"] = _numbers("initial_state", data["initial_state"], 6, src)
+        _bounded("initial_state", kw["initial_state"], STATE_BOUNDS, src)
     if data.get("target") is not None:
         if task != "depth-attitude":
             raise ScenarioError(f"{src}: field 'target' is for task depth-attitude; use 'reference'")
         kw["target"] = _numbers("target", data["target"], 3, src)
+        _bounded("target", kw["target"], STATE_BOUNDS[:3], src)
     if data.get("reference"):
         if task != "depth-tracking":
             raise ScenarioError(f"{src}: field 'reference' is for task depth-tracking; use 'target'")
@@ -200,7 +258,7 @@ def scenario_from_dict(data: Mapping[str, Any], src: str = "scenario") -> Scenar
         allowed = ("ref_amplitude_m", "ref_mean_m", "ref_time_scale_s", "ref_clip_m")
         if not isinstance(ref, Mapping) or set(ref) - set(allowed):
             raise ScenarioError(f"{src}: field 'reference' must be a mapping with keys from {list(allowed)}")
-        kw["reference"] = {k: (tuple(v) if isinstance(v, list) else v) for k, v in ref.items()}
+        kw["reference"] = _plain_numbers("reference", ref, src)
     current = data.get("current", "none")
     if current not in CURRENT_NAMES:
         raise ScenarioError(f"{src}: field 'current' is {current!r}; choose one of {list(CURRENT_NAMES)}")
@@ -208,7 +266,11 @@ def scenario_from_dict(data: Mapping[str, Any], src: str = "scenario") -> Scenar
     if data.get("current_params"):
         if not isinstance(data["current_params"], Mapping):
             raise ScenarioError(f"{src}: field 'current_params' must be a mapping")
-        kw["current_params"] = dict(data["current_params"])
+        kw["current_params"] = _plain_numbers("current_params", data["current_params"], src)
+        try:
+            make_current(current, **kw["current_params"])
+        except (TypeError, ValueError) as err:
+            raise ScenarioError(f"{src}: field 'current_params': {err}") from None
     faults = data.get("faults") or []
     if not isinstance(faults, (list, tuple)):
         raise ScenarioError(f"{src}: field 'faults' must be a list")
@@ -216,22 +278,34 @@ def scenario_from_dict(data: Mapping[str, Any], src: str = "scenario") -> Scenar
         kw["faults"] = tuple(_fault_text(f, src) for f in faults)
     except ValueError as err:
         raise ScenarioError(f"{src}: field 'faults': {err}") from None
-    for key in ("duration_s", "dt"):
+    for key, hi in (("duration_s", MAX_DURATION_S), ("dt", MAX_DT_S)):
         if data.get(key) is not None:
-            kw[key] = _positive(key, data[key], src)
+            kw[key] = _positive(key, data[key], src, hi)
     noise = data.get("obs_noise_std", 0.0)
-    if isinstance(noise, (list, tuple)):
-        kw["obs_noise_std"] = _numbers("obs_noise_std", noise, None, src)
-    elif isinstance(noise, (int, float)) and not isinstance(noise, bool) and noise >= 0:
-        kw["obs_noise_std"] = float(noise)
-    else:
-        raise ScenarioError(f"{src}: field 'obs_noise_std' must be a number >= 0 or a list, got {noise!r}")
+    noise_values = noise if isinstance(noise, (list, tuple)) else [noise]
+    if not noise_values or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                   and math.isfinite(v) and 0 <= v <= 100 for v in noise_values):
+        raise ScenarioError(f"{src}: field 'obs_noise_std' must be a number in [0, 100] or a list "
+                            f"of them, got {noise!r}")
+    kw["obs_noise_std"] = tuple(float(v) for v in noise) if isinstance(noise, (list, tuple)) \
+        else float(noise)
     if data.get("window_s") is not None:
         w = _numbers("window_s", data["window_s"], 2, src)
         if not 0 <= w[0] < w[1]:
             raise ScenarioError(f"{src}: field 'window_s' must be [start, end] with 0 <= start < end")
         kw["window_s"] = w
-    return Scenario(**kw)
+    scenario = Scenario(**kw)
+    if scenario.n_steps > MAX_STEPS:
+        raise ScenarioError(f"{src}: duration_s / dt = {scenario.n_steps} steps; at most {MAX_STEPS}")
+    end = scenario.n_steps * scenario.control_period_s
+    if scenario.window_s is not None and scenario.window_s[0] >= end:
+        raise ScenarioError(f"{src}: field 'window_s' starts at {scenario.window_s[0]} s, after the "
+                            f"run's end ({end:g} s)")
+    if scenario.window_s is None and scenario.window[0] >= end:
+        raise ScenarioError(f"{src}: the run ends at {end:g} s, before the task's error window "
+                            f"starts ({scenario.window[0]:g} s); give a longer duration_s or a "
+                            "'window_s'")
+    return scenario
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
@@ -246,10 +320,10 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     if not path.exists():
         raise ScenarioError(f"scenario file {key} does not exist")
     try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as err:
-        raise ScenarioError(f"{key}: not valid YAML ({err})") from None
-    return scenario_from_dict(data or {}, key)
+        data = load_yaml(path, "scenario file")
+    except ValueError as err:
+        raise ScenarioError(str(err)) from None
+    return scenario_from_dict(data, key)
 
 
 def scenario_names() -> Sequence[str]:

@@ -11,13 +11,12 @@ from __future__ import annotations
 
 import itertools
 import json
+import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from uuvrl.experiments.scenarios import PAPER_SCENARIOS, load_scenario
+from uuvrl.experiments.scenarios import PAPER_SCENARIOS, load_scenario, safe_name
 from uuvrl.experiments.sweep.search import sample_search
 from uuvrl.experiments.sweep.spec import (
     SCENARIO_TASK,
@@ -28,11 +27,16 @@ from uuvrl.experiments.sweep.spec import (
     run_id_for,
     set_values,
 )
+from uuvrl.io import load_yaml
 from uuvrl.learning.config import Config, config_from_dict, config_to_dict, load_config
 
 GRID_KEYS = ("name", "base", "set", "grid", "runs", "seeds", "scenarios", "evaluation", "baselines",
              "search", "workers")
 """Top-level keys a grid file may hold."""
+MAX_SEEDS = 1000
+"""Most seeds a grid may give (``seeds: N`` or a list)."""
+MAX_RUNS = 10_000
+"""Most runs a grid may expand to (points x seeds, baselines included)."""
 
 
 def _seeds(value: Any, src: str) -> list[int]:
@@ -42,11 +46,14 @@ def _seeds(value: Any, src: str) -> list[int]:
     if isinstance(value, bool):
         raise GridError(f"{src}: 'seeds' must be a count >= 1 or a list of integers, got {value!r}")
     if isinstance(value, int):
-        if value < 1:
-            raise GridError(f"{src}: 'seeds' must be a count >= 1 or a list of integers, got {value}")
+        if not 1 <= value <= MAX_SEEDS:
+            raise GridError(f"{src}: 'seeds' must be a count in 1..{MAX_SEEDS} or a list of "
+                            f"integers, got {value}")
         return list(range(value))
+    if isinstance(value, list) and len(value) > MAX_SEEDS:
+        raise GridError(f"{src}: 'seeds' lists {len(value)} seeds; at most {MAX_SEEDS}")
     if isinstance(value, list) and value and all(isinstance(s, int) and not isinstance(s, bool)
-                                                 for s in value):
+                                                 and 0 <= s < 2**32 for s in value):
         if len(set(value)) != len(value):
             raise GridError(f"{src}: 'seeds' has repeated values {value}")
         return list(value)
@@ -96,6 +103,9 @@ def _points(grid: Any, runs: Any, src: str) -> list[list[tuple[str, Any]]]:
                 raise GridError(f"{src}: runs[{i}] must be a non-empty mapping of field: value, "
                                 f"got {entry!r}")
             listed.append([(str(k), v) for k, v in entry.items()])
+    size = math.prod(len(vals) for _, vals in axes) * len(listed)
+    if size > MAX_RUNS:
+        raise GridError(f"{src}: the grid has {size} points; at most {MAX_RUNS}")
     product = list(itertools.product(*[[(k, v) for v in vals] for k, vals in axes])) if axes else [()]
     return [list(point) + list(extra) for extra in listed for point in product]
 
@@ -114,6 +124,15 @@ def expand_grid(grid: Mapping[str, Any], root: str | Path = ".", src: str = "gri
     unknown = sorted(set(grid) - set(GRID_KEYS))
     if unknown:
         raise GridError(f"{src}: unknown key(s) {unknown}; allowed: {', '.join(GRID_KEYS)}")
+    if grid.get("name") is not None:
+        try:
+            safe_name(grid["name"], "'name'")
+        except ValueError as err:
+            raise GridError(f"{src}: {err}") from None
+    workers = grid.get("workers")
+    if workers is not None and (not isinstance(workers, int) or isinstance(workers, bool)
+                                or not 1 <= workers <= 1024):
+        raise GridError(f"{src}: 'workers' must be an integer in 1..1024, got {workers!r}")
     root = Path(root)
     base_default = grid.get("base")
     fixed = grid.get("set") or {}
@@ -131,12 +150,15 @@ def expand_grid(grid: Mapping[str, Any], root: str | Path = ".", src: str = "gri
         if grid.get("grid") is None and grid.get("runs") is None and base_default is None:
             raise GridError(f"{src}: nothing to run: give 'base', 'grid', 'runs' or 'search'")
     seeds = _seeds(grid.get("seeds"), src)
+    if len(points) * max(len(seeds), 1) > MAX_RUNS:
+        raise GridError(f"{src}: {len(points)} points x {max(len(seeds), 1)} seeds = "
+                        f"{len(points) * max(len(seeds), 1)} runs; at most {MAX_RUNS}")
     ev = grid.get("evaluation") or {}
     if not isinstance(ev, Mapping) or set(ev) - {"episodes", "seed"}:
         raise GridError(f"{src}: 'evaluation' must be a mapping with keys episodes, seed; got {ev!r}")
     episodes, eval_seed = ev.get("episodes", 1), ev.get("seed", 0)
-    if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
-        raise GridError(f"{src}: evaluation.episodes must be an integer >= 1, got {episodes!r}")
+    if not isinstance(episodes, int) or isinstance(episodes, bool) or not 1 <= episodes <= 1000:
+        raise GridError(f"{src}: evaluation.episodes must be an integer in 1..1000, got {episodes!r}")
     if not isinstance(eval_seed, int) or isinstance(eval_seed, bool):
         raise GridError(f"{src}: evaluation.seed must be an integer, got {eval_seed!r}")
     scen = grid.get("scenarios") or []
@@ -216,9 +238,9 @@ def load_grid(path: str | Path) -> tuple[dict[str, Any], list[RunSpec]]:
     if not p.exists():
         raise GridError(f"grid file {p} does not exist")
     try:
-        data = yaml.safe_load(p.read_text(encoding="utf-8"))
-    except yaml.YAMLError as err:
-        raise GridError(f"{p}: not valid YAML: {err}") from None
+        data = load_yaml(p, "grid file")
+    except ValueError as err:
+        raise GridError(str(err)) from None
     if not isinstance(data, dict):
         raise GridError(f"{p}: a grid file must be a mapping with keys from {list(GRID_KEYS)}")
     return data, expand_grid(data, p.parent, str(p))

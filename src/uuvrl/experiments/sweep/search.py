@@ -20,6 +20,8 @@ SEARCH_KEYS = ("space", "samples", "seed", "metric", "mode")
 """Keys a ``search`` section may hold."""
 DISTRIBUTIONS = ("choice", "uniform", "loguniform", "randint")
 """Distributions a ``search.space`` field may name."""
+MAX_SAMPLES = 10_000
+"""Most trials a search may sample."""
 
 
 def sample_search(search: Any, src: str) -> list[list[tuple[str, Any]]]:
@@ -32,11 +34,14 @@ def sample_search(search: Any, src: str) -> list[list[tuple[str, Any]]]:
         raise GridError(f"{src}: search.space must map fields to a distribution "
                         f"({', '.join(DISTRIBUTIONS)})")
     n = search.get("samples", 8)
-    if not isinstance(n, int) or isinstance(n, bool) or n < 1:
-        raise GridError(f"{src}: search.samples must be an integer >= 1, got {n!r}")
+    if not isinstance(n, int) or isinstance(n, bool) or not 1 <= n <= MAX_SAMPLES:
+        raise GridError(f"{src}: search.samples must be an integer in 1..{MAX_SAMPLES}, got {n!r}")
+    seed = search.get("seed", 0)
+    if not isinstance(seed, int) or isinstance(seed, bool) or not 0 <= seed < 2**32:
+        raise GridError(f"{src}: search.seed must be an integer in 0..2^32-1, got {seed!r}")
     if search.get("mode", "max") not in ("max", "min"):
         raise GridError(f"{src}: search.mode must be 'max' or 'min', got {search.get('mode')!r}")
-    rng = np.random.default_rng(int(search.get("seed", 0)))
+    rng = np.random.default_rng(seed)
     draws: dict[str, list[Any]] = {}
     for key, dist in space.items():
         if not isinstance(dist, Mapping) or len(dist) != 1 or next(iter(dist)) not in DISTRIBUTIONS:
@@ -49,8 +54,10 @@ def sample_search(search: Any, src: str) -> list[list[tuple[str, Any]]]:
         if kind == "choice":
             draws[key] = [arg[int(i)] for i in rng.integers(0, len(arg), n)]
             continue
-        if len(arg) != 2 or not all(isinstance(a, (int, float)) for a in arg) or not arg[0] < arg[1]:
-            raise GridError(f"{src}: search.space.{key}.{kind} needs [lo, hi] with lo < hi, got {arg!r}")
+        if len(arg) != 2 or not all(isinstance(a, (int, float)) and not isinstance(a, bool)
+                                    and math.isfinite(a) for a in arg) or not arg[0] < arg[1]:
+            raise GridError(f"{src}: search.space.{key}.{kind} needs finite [lo, hi] with lo < hi, "
+                            f"got {arg!r}")
         lo, hi = float(arg[0]), float(arg[1])
         if kind == "uniform":
             draws[key] = [float(f"{v:.4g}") for v in rng.uniform(lo, hi, n)]
