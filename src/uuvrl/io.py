@@ -23,6 +23,11 @@ class FileFormatError(ValueError):
     """A file does not have the expected layout; the message names the row and column."""
 
 
+MAX_ABS_THRUST_N = 1e6
+"""Largest thrust magnitude a thrust log may hold, N (the simulator saturates to the vehicle's
+limits; a value beyond this is a typo, not a command)."""
+
+
 def read_thrust_csv(path: str | Path, thruster_names: Sequence[str]) -> NDArray[np.float64]:
     """Read a thrust log (T, n): header exactly ``F1,...,Fn`` (newtons), one row per control step.
 
@@ -70,6 +75,11 @@ def read_thrust_csv(path: str | Path, thruster_names: Sequence[str]) -> NDArray[
                 if not math.isfinite(v):
                     raise FileFormatError(
                         f"{path}: line {line_no}, column {name}: {cell.strip()!r} is not finite"
+                    )
+                if abs(v) > MAX_ABS_THRUST_N:
+                    raise FileFormatError(
+                        f"{path}: line {line_no}, column {name}: {cell.strip()!r} N is beyond any "
+                        f"thruster; allowed: within +/-{MAX_ABS_THRUST_N:g} N"
                     )
                 values.append(v)
             rows.append(values)

@@ -144,9 +144,17 @@ def bounded_float(lo: float, hi: float, lo_open: bool = False) -> Callable[[str]
     return parse
 
 
+def _device(path: Path) -> bool:
+    """``/dev/null`` or another path under ``/dev`` (never an output)."""
+    resolved = path.resolve()
+    return resolved == Path(os.devnull).resolve() or resolved.parts[:2] == ("/", "dev")
+
+
 def check_out_folder(path: Path, flag: str = "--out") -> Path:
     """``path`` as an output folder: refused if it exists and is not a folder (a file,
     ``/dev/null``), before any work starts."""
+    if _device(path):
+        raise CLIError(f"{flag} {path}: a device, not a folder; give a folder (new or existing)")
     if path.exists() and not path.is_dir():
         raise CLIError(f"{flag} {path}: exists and is not a folder; give a folder (new or existing)")
     for parent in path.absolute().parents:
@@ -160,7 +168,7 @@ def check_out_folder(path: Path, flag: str = "--out") -> Path:
 def check_out_file(path: Path, flag: str = "--out") -> Path:
     """``path`` as an output file: refused if it is a folder or not a regular file (``/dev/null``,
     a device), or if its folder is a file, before any work starts."""
-    if path.exists() and not path.is_file():
+    if _device(path) or (path.exists() and not path.is_file()):
         raise CLIError(f"{flag} {path}: exists and is not a regular file; give a file path")
     if path.parent.exists() and not path.parent.is_dir():
         raise CLIError(f"{flag} {path}: {path.parent} is not a folder")

@@ -52,6 +52,24 @@ def restart_with_spinning_workers(cfg: Config, argv: list[str] | None) -> None:
               {**os.environ, "OMP_WAIT_POLICY": "ACTIVE"})
 
 
+def check_env_and_expert(cfg: Config, config_path: Path) -> None:
+    """Build the config's env once and read its expert spec, so that a bad env option (a fault
+    on a thruster the vehicle lacks, an unknown current) fails before anything is written."""
+    from uuvrl.learning.trainer import make_env
+
+    try:
+        make_env(cfg).close()
+    except ValueError as err:
+        raise ValueError(f"{config_path}: section 'env': {err}") from None
+    if cfg.train.expert != "paper":
+        from uuvrl.controllers.registry import parse_spec
+
+        try:
+            parse_spec(cfg.train.expert)
+        except ValueError as err:
+            raise ValueError(f"{config_path}: config key 'train.expert': {err}") from None
+
+
 def run(args: argparse.Namespace) -> int:
     from uuvrl.cli import CLIError, check_out_folder
     from uuvrl.learning.checkpoint import CheckpointError
@@ -79,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
     if args.episodes is not None:
         overrides.append(f"train.episodes={args.episodes}")
     cfg = load_config(config_path, overrides)
+    check_env_and_expert(cfg, config_path)
     out = check_out_folder(args.out or Path("runs") / f"{cfg.env.task}-{cfg.algo.name}-seed{cfg.train.seed}")
     if args.check:
         print(f"{config_path}: ok: {cfg.algo.name} on {cfg.env.task}, {cfg.train.episodes} episodes "

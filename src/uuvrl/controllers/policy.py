@@ -68,7 +68,11 @@ class OnnxPolicy(PolicyController):
         opts = ort.SessionOptions()
         opts.intra_op_num_threads = 1
         opts.inter_op_num_threads = 1
-        self.session = ort.InferenceSession(str(onnx_path), opts, providers=["CPUExecutionProvider"])
+        try:
+            self.session = ort.InferenceSession(str(onnx_path), opts, providers=["CPUExecutionProvider"])
+        except Exception as err:  # onnxruntime's own error types: a damaged or foreign file
+            raise ValueError(f"{onnx_path}: not a readable ONNX model "
+                             f"({' '.join(str(err).split())[:200]})") from None
         inputs = self.session.get_inputs()
         if len(inputs) != 1 or inputs[0].shape[-1] != self.obs_dim:
             raise ValueError(

@@ -11,6 +11,7 @@ control period, task, action thrusters and fault model).
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
@@ -166,6 +167,10 @@ def parse_spec(spec: str) -> tuple[ControllerEntry, dict[str, Any]]:
             options[key] = yaml.safe_load(value)
         except yaml.YAMLError:
             raise ValueError(f"controller spec {spec!r}: cannot read the value of {key!r}") from None
+        items = options[key] if isinstance(options[key], list) else [options[key]]
+        if any(isinstance(v, float) and not math.isfinite(v) for v in items):
+            raise ValueError(f"controller spec {spec!r}: option {key!r} = {value.strip()!r} is not "
+                             "a finite number")
     return entry, options
 
 

@@ -28,7 +28,7 @@ from uuvrl.controllers.base import Controller
 from uuvrl.experiments.metrics import episode_metrics
 from uuvrl.experiments.scenarios import Scenario
 from uuvrl.experiments.stats import reduction
-from uuvrl.policy_file import PolicyFile, read_policy_file
+from uuvrl.policy_file import PolicyFile, policy_path, read_policy_file
 from uuvrl.rollout import EpisodeRecord, run_episode
 from uuvrl.simulator import SimulationError
 from uuvrl.tasks import get_task
@@ -109,12 +109,18 @@ def load_controller(spec: str | Path, backend: Backend = "auto") -> LoadedContro
         ctrl: Controller = OnnxPolicy(path, policy)
     elif path.is_dir():
         policy = read_policy_file(path)
-        ctrl = _run_policy(path, policy, backend)
+        try:
+            ctrl = _run_policy(path, policy, backend)
+        except ValueError as err:
+            raise ValueError(_naming(path, err)) from None
     else:
         raise ValueError(f"--controller {text!r}: give one of {controller_names()}, a run folder or "
                          "an .onnx file")
     task = policy_task(policy)
-    observation = policy_observation(policy, task)
+    try:
+        observation = policy_observation(policy, task)
+    except ValueError as err:
+        raise ValueError(_naming(policy_path(path), err)) from None
     if policy.residual is not None:  # the actor is a correction: add the PID it corrects
         from uuvrl.controllers.residual import residual_controller
 
@@ -123,6 +129,12 @@ def load_controller(spec: str | Path, backend: Backend = "auto") -> LoadedContro
     from uuvrl.learning import registry  # the learner's display label (torch-free lookup)
 
     return LoadedController(ctrl, registry.label(policy.algorithm), env_options, str(path), policy)
+
+
+def _naming(path: Path, err: Exception) -> str:
+    """``err``'s message led by ``path`` unless it names a file of that folder already."""
+    text = str(err).removeprefix("policy.json: ")
+    return text if str(path.parent if path.name == "policy.json" else path) in text else f"{path}: {text}"
 
 
 def policy_task(policy: PolicyFile) -> str:
@@ -173,7 +185,13 @@ def _run_policy(run: Path, policy: PolicyFile, backend: Backend) -> Controller:
         from uuvrl.learning.export import load_actor
         from uuvrl.learning.policy import TorchPolicy
 
-        return TorchPolicy(load_actor(run / "actor.safetensors"), policy)
+        try:
+            actor = load_actor(run / "actor.safetensors")
+        except (OSError, ValueError):
+            raise
+        except Exception as err:  # the safetensors reader's own error type: a damaged file
+            raise ValueError(f"{run / 'actor.safetensors'}: not a readable actor file ({err})") from None
+        return TorchPolicy(actor, policy)
     return OnnxPolicy(_onnx_file(run, policy), policy)
 
 
@@ -202,7 +220,10 @@ def _env_for(loaded: LoadedController, scenario: Scenario) -> Any:
         # keep the scenario's duration (its default 600 steps at the task's own period)
         kwargs["max_steps"] = max(1, round(scenario.n_steps * scenario.control_period_s / opts["dt"]))
     kwargs.update(opts)
-    env = gym.make(scenario.env_id, **kwargs)
+    try:
+        env = gym.make(scenario.env_id, **kwargs)
+    except ValueError as err:
+        raise ValueError(f"scenario {scenario.name!r}: {err}") from None
     if loaded.policy is not None:
         try:
             check_policy_fits_env(loaded.policy, env, loaded.source)

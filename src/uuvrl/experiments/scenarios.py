@@ -64,7 +64,8 @@ NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9._+-]{0,99}")
 def safe_name(value: Any, what: str) -> str:
     """``value`` if it is a plain name (:data:`NAME_PATTERN`, no ``..``), else ValueError naming
     ``what``: names from files become folder names, so none may climb out of ``--out``."""
-    text = value if isinstance(value, str) else None
+    text = str(value) if isinstance(value, int) and not isinstance(value, bool) else value
+    text = text if isinstance(text, str) else None
     if text is None or not NAME_PATTERN.fullmatch(text) or ".." in text:
         raise ValueError(f"{what} {value!r} must be a plain name: 1-100 letters, digits or ._+- "
                          "(no '/', no '..', not starting with '.')")
@@ -291,8 +292,9 @@ def scenario_from_dict(data: Mapping[str, Any], src: str = "scenario") -> Scenar
         else float(noise)
     if data.get("window_s") is not None:
         w = _numbers("window_s", data["window_s"], 2, src)
-        if not 0 <= w[0] < w[1]:
-            raise ScenarioError(f"{src}: field 'window_s' must be [start, end] with 0 <= start < end")
+        if not 0 <= w[0] < w[1] <= MAX_DURATION_S:
+            raise ScenarioError(f"{src}: field 'window_s' must be [start, end] with 0 <= start < end "
+                                f"<= {MAX_DURATION_S:g} s, got {list(w)}")
         kw["window_s"] = w
     scenario = Scenario(**kw)
     if scenario.n_steps > MAX_STEPS:
