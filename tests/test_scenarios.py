@@ -51,7 +51,7 @@ def test_scenario_file_round_trip(tmp_path: Path) -> None:
         ("target: [1, 2]\n", "'target' must have 3 numbers"),
         ("current: gulf\n", "field 'current' is 'gulf'"),
         ("faults: ['9:x']\n", "field 'faults'"),
-        ("duration_s: -1\n", "'duration_s' must be a number in \\(0, 100000\\]"),
+        ("duration_s: -1\n", "'duration_s' must be a number in \\[0.0001, 100000\\]"),
         ("window_s: [5, 1]\n", "'window_s' must be"),
         ("task: depth-tracking\ntarget: [1, 0, 0]\n", "'target' is for task depth-attitude"),
         ("[1, 2]\n", "must be a mapping"),

@@ -25,8 +25,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "(ODIN: z,phi,theta,w,p,q); default all zeros")
     p.add_argument("--thrust", required=True, metavar="FILE.csv",
                    help="thrust log: header F1,...,Fn, one row per control step (N), held for dt")
-    p.add_argument("--dt", type=bounded_float(0.0, MAX_DT_S, lo_open=True), default=0.1,
-                   help=f"control period, s, in (0, {MAX_DT_S:g}] (default 0.1)")
+    p.add_argument("--dt", type=bounded_float(1e-4, MAX_DT_S), default=0.1,
+                   help=f"control period, s, in [1e-4, {MAX_DT_S:g}] (default 0.1)")
     p.add_argument("--substeps", type=positive_int(MAX_SUBSTEPS), default=None,
                    help=f"RK4 sub-steps per period, 1..{MAX_SUBSTEPS}")
     p.add_argument("--current", default="none", help=f"current profile: {', '.join(CURRENT_NAMES)}")

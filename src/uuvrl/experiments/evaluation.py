@@ -249,6 +249,10 @@ def check_policy_fits_env(policy: PolicyFile, env: Any, source: str) -> None:
     if vehicle is None or actuated is None:
         return
     names = [vehicle.thruster_names[i] for i in actuated]
+    numbers = [int(i) + 1 for i in actuated]
+    if policy.actuated_thrusters is not None and list(policy.actuated_thrusters) != numbers:
+        raise ValueError(f"{where}: field 'actuated_thrusters' is {list(policy.actuated_thrusters)}, "
+                         f"the env drives thrusters {numbers} ({names}) of vehicle {vehicle.name!r}")
     if list(policy.thruster_names) != names:
         raise ValueError(f"{where}: field 'action.names' is {list(policy.thruster_names)}, the env "
                          f"drives thrusters {names} of vehicle {vehicle.name!r}")

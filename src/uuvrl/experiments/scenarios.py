@@ -19,7 +19,7 @@ whole run.
 
 A scenario file is checked field by field before anything runs: ``name`` a plain file name
 (letters, digits, ``._+-``; it names output folders), every number finite, ``duration_s`` in
-(0, 1e5] s, ``dt`` in (0, 10] s, at most 10^6 steps, start and target depths within
+[1e-4, 1e5] s, ``dt`` in [1e-4, 10] s, at most 10^6 steps, start and target depths within
 +/-1000 m, angles within +/-pi rad, rates within +/-10 (m/s, rad/s), sensor noise in [0, 100].
 """
 
@@ -54,6 +54,8 @@ MAX_STEPS = 10**6
 """Most control steps of a scenario (``duration_s / dt``)."""
 MAX_DT_S = 10.0
 """Longest control period, s."""
+MIN_DT_S = 1e-4
+"""Shortest control period (and duration), s."""
 STATE_BOUNDS = (1000.0, math.pi, math.pi, 10.0, 10.0, 10.0)
 """Largest magnitude of each task-state entry ``[z, phi, theta, w, p, q]`` at the start (m, rad,
 rad, m/s, rad/s, rad/s); the target ``[z, phi, theta]`` takes the first three."""
@@ -175,10 +177,10 @@ def _numbers(key: str, value: Any, length: int | None, src: str) -> tuple[float,
     return tuple(float(v) for v in value)
 
 
-def _positive(key: str, value: Any, src: str, hi: float) -> float:
+def _positive(key: str, value: Any, src: str, lo: float, hi: float) -> float:
     ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-    if not ok or not 0 < value <= hi:
-        raise ScenarioError(f"{src}: field '{key}' must be a number in (0, {hi:g}], got {value!r}")
+    if not ok or not lo <= value <= hi:
+        raise ScenarioError(f"{src}: field '{key}' must be a number in [{lo:g}, {hi:g}], got {value!r}")
     return float(value)
 
 
@@ -279,9 +281,9 @@ def scenario_from_dict(data: Mapping[str, Any], src: str = "scenario") -> Scenar
         kw["faults"] = tuple(_fault_text(f, src) for f in faults)
     except ValueError as err:
         raise ScenarioError(f"{src}: field 'faults': {err}") from None
-    for key, hi in (("duration_s", MAX_DURATION_S), ("dt", MAX_DT_S)):
+    for key, lo, hi in (("duration_s", MIN_DT_S, MAX_DURATION_S), ("dt", MIN_DT_S, MAX_DT_S)):
         if data.get(key) is not None:
-            kw[key] = _positive(key, data[key], src, hi)
+            kw[key] = _positive(key, data[key], src, lo, hi)
     noise = data.get("obs_noise_std", 0.0)
     noise_values = noise if isinstance(noise, (list, tuple)) else [noise]
     if not noise_values or not all(isinstance(v, (int, float)) and not isinstance(v, bool)

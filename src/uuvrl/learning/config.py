@@ -88,8 +88,7 @@ class EnvConfig:
     current: str | None = _f(None, "ocean current profile name (e.g. paper-task1); null = none")
     faults: tuple[str, ...] = _f((), "thruster faults as THRUSTER:EFFICIENCY[@ONSET_S] (e.g. 4:0.5)")
     observation: str | None = _f(None, "observation layout name; null = the env's default")
-    dt: float | None = _f(None, "control period, s; null = the task's default (0.1 / 0.5)", 0, 10,
-                          lo_open=True)
+    dt: float | None = _f(None, "control period, s; null = the task's default (0.1 / 0.5)", 1e-4, 10)
     max_steps: int = _f(600, "steps per episode M (paper 600)", 1, 100_000)
     early_termination: bool | None = _f(
         None, "end episodes in the reward's terminal case; null = env default (on for random)"
@@ -416,7 +415,7 @@ def _build_section(cls: type, values: dict[str, Any], section: str) -> Any:
 
 def config_from_dict(data: dict[str, Any] | None) -> Config:
     """A validated :class:`Config` from nested mappings (missing keys take defaults)."""
-    data = data or {}
+    data = {} if data is None else data
     if not isinstance(data, dict):
         raise ValueError(f"a config must be a mapping of sections {list(SECTIONS)}, got {data!r}")
     data = migrate_legacy_keys(data)
