@@ -169,9 +169,9 @@ class AlgoConfig:
         from uuvrl.learning import registry  # the learners' own checks (e.g. DDPG's switches)
 
         for key in ("actor_hidden", "critic_hidden"):
-            if not 1 <= len(getattr(self, key)) <= 16:
-                raise ValueError(f"config key 'algo.{key}' = {list(getattr(self, key))}: give 1 to "
-                                 "16 layer sizes")
+            if len(getattr(self, key)) > 16:
+                raise ValueError(f"config key 'algo.{key}' = {list(getattr(self, key))}: give at "
+                                 "most 16 layer sizes")
         check_fields(self, "algo")
 
         # without torch the config still reads back (reports); training will say why it cannot
