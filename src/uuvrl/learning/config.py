@@ -20,7 +20,7 @@ from typing import Any, Literal
 
 import yaml
 
-from uuvrl.io import FileFormatError, load_yaml
+from uuvrl.io import FileFormatError, atomic_write_text, load_yaml
 from uuvrl.tasks.ids import TASK_KEYS, task_spec
 
 COMPILE_AUTO_UPDATES = 20_000
@@ -501,8 +501,8 @@ def load_config(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -
 
 
 def dump_config(cfg: Config, path: str | Path) -> None:
-    """Write the resolved config as YAML (what ``config.yaml`` in a run folder holds)."""
-    Path(path).write_text(yaml.safe_dump(config_to_dict(cfg), sort_keys=False), encoding="utf-8")
+    """Write the resolved config as YAML (what ``config.yaml`` in a run folder holds), atomically."""
+    atomic_write_text(path, yaml.safe_dump(config_to_dict(cfg), sort_keys=False))
 
 
 def keys_table() -> str:
