@@ -28,8 +28,9 @@ from uuvrl.controllers.base import Controller
 from uuvrl.experiments.metrics import episode_metrics
 from uuvrl.experiments.scenarios import Scenario
 from uuvrl.experiments.stats import reduction
-from uuvrl.policy_file import PolicyFile, read_policy_file
+from uuvrl.policy_file import PolicyFile, policy_path, read_policy_file
 from uuvrl.rollout import EpisodeRecord, run_episode
+from uuvrl.simulator import SimulationError
 from uuvrl.tasks import get_task
 from uuvrl.tasks.ids import env_task, task_spec
 
@@ -108,12 +109,19 @@ def load_controller(spec: str | Path, backend: Backend = "auto") -> LoadedContro
         ctrl: Controller = OnnxPolicy(path, policy)
     elif path.is_dir():
         policy = read_policy_file(path)
-        ctrl = _run_policy(path, policy, backend)
+        try:
+            ctrl = _run_policy(path, policy, backend)
+        except ValueError as err:  # the same kind (FileFormatError for a damaged file), named
+            kind = type(err) if type(err).__init__ is ValueError.__init__ else ValueError
+            raise kind(_naming(path, err)) from None
     else:
         raise ValueError(f"--controller {text!r}: give one of {controller_names()}, a run folder or "
                          "an .onnx file")
     task = policy_task(policy)
-    observation = policy_observation(policy, task)
+    try:
+        observation = policy_observation(policy, task)
+    except ValueError as err:
+        raise ValueError(_naming(policy_path(path), err)) from None
     if policy.residual is not None:  # the actor is a correction: add the PID it corrects
         from uuvrl.controllers.residual import residual_controller
 
@@ -122,6 +130,12 @@ def load_controller(spec: str | Path, backend: Backend = "auto") -> LoadedContro
     from uuvrl.learning import registry  # the learner's display label (torch-free lookup)
 
     return LoadedController(ctrl, registry.label(policy.algorithm), env_options, str(path), policy)
+
+
+def _naming(path: Path, err: Exception) -> str:
+    """``err``'s message led by ``path`` unless it names a file of that folder already."""
+    text = str(err).removeprefix("policy.json: ")
+    return text if str(path.parent if path.name == "policy.json" else path) in text else f"{path}: {text}"
 
 
 def policy_task(policy: PolicyFile) -> str:
@@ -172,7 +186,13 @@ def _run_policy(run: Path, policy: PolicyFile, backend: Backend) -> Controller:
         from uuvrl.learning.export import load_actor
         from uuvrl.learning.policy import TorchPolicy
 
-        return TorchPolicy(load_actor(run / "actor.safetensors"), policy)
+        try:
+            actor = load_actor(run / "actor.safetensors")
+        except (OSError, ValueError):
+            raise
+        except Exception as err:  # the safetensors reader's own error type: a damaged file
+            raise ValueError(f"{run / 'actor.safetensors'}: not a readable actor file ({err})") from None
+        return TorchPolicy(actor, policy)
     return OnnxPolicy(_onnx_file(run, policy), policy)
 
 
@@ -201,7 +221,46 @@ def _env_for(loaded: LoadedController, scenario: Scenario) -> Any:
         # keep the scenario's duration (its default 600 steps at the task's own period)
         kwargs["max_steps"] = max(1, round(scenario.n_steps * scenario.control_period_s / opts["dt"]))
     kwargs.update(opts)
-    return gym.make(scenario.env_id, **kwargs)
+    try:
+        env = gym.make(scenario.env_id, **kwargs)
+    except ValueError as err:
+        raise ValueError(f"scenario {scenario.name!r}: {err}") from None
+    if loaded.policy is not None:
+        try:
+            check_policy_fits_env(loaded.policy, env, loaded.source)
+        except ValueError:
+            env.close()
+            raise
+    return env
+
+
+def check_policy_fits_env(policy: PolicyFile, env: Any, source: str) -> None:
+    """Raise ValueError naming ``source``'s policy.json where it does not describe ``env``: the
+    observation and action widths, the thrusters the actions drive and their thrust limits (the
+    file's limits map actions to newtons, so they must be the vehicle's)."""
+    obs_dim = int(np.prod(env.observation_space.shape))
+    act_dim = int(np.prod(env.action_space.shape))
+    where = f"{source}: policy.json"
+    if (policy.obs_dim, policy.act_dim) != (obs_dim, act_dim):
+        raise ValueError(f"{where} describes {policy.obs_dim} observations -> {policy.act_dim} "
+                         f"actions, the env {env.spec.id if env.spec else ''} has {obs_dim} -> {act_dim}")
+    u = env.unwrapped
+    vehicle = getattr(u, "vehicle", None)
+    actuated = getattr(u, "actuated_thrusters", None)
+    if vehicle is None or actuated is None:
+        return
+    names = [vehicle.thruster_names[i] for i in actuated]
+    numbers = [int(i) + 1 for i in actuated]
+    if policy.actuated_thrusters is not None and list(policy.actuated_thrusters) != numbers:
+        raise ValueError(f"{where}: field 'actuated_thrusters' is {list(policy.actuated_thrusters)}, "
+                         f"the env drives thrusters {numbers} ({names}) of vehicle {vehicle.name!r}")
+    if list(policy.thruster_names) != names:
+        raise ValueError(f"{where}: field 'action.names' is {list(policy.thruster_names)}, the env "
+                         f"drives thrusters {names} of vehicle {vehicle.name!r}")
+    limits = [float(vehicle.thrust_limit_n[i]) for i in actuated]
+    if not all(math.isclose(a, b, rel_tol=1e-6) for a, b in zip(policy.thrust_limit_n, limits)):
+        raise ValueError(f"{where}: field 'action.thrust_limit_n' is {list(policy.thrust_limit_n)} N, "
+                         f"vehicle {vehicle.name!r} has {limits} N for {names}")
 
 
 def evaluate(
@@ -218,7 +277,12 @@ def evaluate(
     per = []
     for k in range(episodes):
         ctrl.seconds.clear()
-        rec = run_episode(ctrl, env, seed=seed + k, label=name)
+        try:
+            rec = run_episode(ctrl, env, seed=seed + k, label=name)
+        except SimulationError as err:
+            env.close()
+            raise SimulationError(f"scenario {scenario.name!r}, controller {name}, episode {k + 1} "
+                                  f"(seed {seed + k}): {err}") from None
         records.append(rec)
         m = episode_metrics(rec, windows={"scenario": scenario.window})
         m["compute_ms"] = ctrl.percentiles_ms()

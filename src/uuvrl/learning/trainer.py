@@ -35,10 +35,10 @@ import torch
 
 import uuvrl  # noqa: F401  (registers the env ids)
 from uuvrl.controllers.base import Controller, batch_info
-from uuvrl.controllers.pid import PIDController
 from uuvrl.learning import checkpoint as ckpt
 from uuvrl.learning import registry
 from uuvrl.learning.config import Config, config_to_dict, migrate_legacy_keys
+from uuvrl.learning.episodes import episode_seed, make_env, make_expert, make_learner_env
 from uuvrl.learning.export import (
     export_onnx,
     load_actor,
@@ -77,38 +77,6 @@ RESUMABLE_KEYS = (
     *(f"speed.{f.name}" for f in dataclasses.fields(Config().speed)),
 )
 """Config keys a resumed run may change (everything else must match the checkpoint)."""
-
-
-def episode_seed(seed: int, episode: int) -> int:
-    """The env reset seed of ``episode`` (0-based) in a run of ``seed``."""
-    return int(np.random.SeedSequence([int(seed), int(episode)]).generate_state(1)[0])
-
-
-def make_env(cfg: Config, **overrides: Any) -> gymnasium.Env:
-    """The training env of ``cfg`` (``overrides`` replace env options, e.g. scenario)."""
-    return gymnasium.make(cfg.env.env_id, **{**cfg.env.make_kwargs(), **overrides})
-
-
-def make_learner_env(cfg: Config, **overrides: Any) -> gymnasium.Env:
-    """The env the learner of ``algo.name`` acts in: :func:`make_env`, wrapped by the learner's
-    ``LearnerSpec.wrap_env`` where it has one (the residual learner's PID in the loop)."""
-    env = make_env(cfg, **overrides)
-    wrap = registry.get(cfg.algo.name).wrap_env
-    return wrap(env, cfg) if wrap is not None else env
-
-
-def make_expert(env: gymnasium.Env, name: str) -> Controller:
-    """The imitation expert for the env's task at the env's dt: ``paper`` (= ``pid``, the paper's
-    PID) or any named controller of :mod:`uuvrl.controllers.registry` (``pid-tuned``, ``lqr``,
-    ``mpc``, with options as ``NAME:KEY=VALUE,...``)."""
-    from uuvrl.controllers.registry import controller_for_env, controller_names, is_controller_spec
-
-    if name == "paper":
-        return PIDController.for_env(env)
-    if not is_controller_spec(name):
-        raise ValueError(f"train.expert {name!r} is not known; allowed: 'paper' or one of "
-                         f"{controller_names()} (with options as NAME:KEY=VALUE,...)")
-    return controller_for_env(name, env)
 
 
 def make_lanes(obs_dim: int, act_dim: int, cfg: Config, seeds: Sequence[int]) -> SeedLanes:

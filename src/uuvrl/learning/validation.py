@@ -100,7 +100,7 @@ class Validator:
     """One seed's validation: the episodes, the PID's errors on them, the best score so far."""
 
     def __init__(self, cfg: Config, run_dir: Path) -> None:
-        from uuvrl.learning.trainer import make_env, make_expert, make_learner_env
+        from uuvrl.learning.episodes import make_env, make_expert, make_learner_env
 
         self.cfg = cfg
         self.run_dir = run_dir
@@ -228,8 +228,8 @@ def handover(run_dir: str | Path, first: int = 20,
     run's reset seeds, so the same starts, targets and drawn worlds), and their ratio
     ``learner / pid`` (rewards are negative: 1.1 is 10 % worse than the PID)."""
     from uuvrl.controllers.base import batch_info
+    from uuvrl.learning.episodes import episode_seed, make_env, make_expert
     from uuvrl.learning.run_folder import PROGRESS_FILE, read_progress, read_run_config
-    from uuvrl.learning.trainer import episode_seed, make_env, make_expert
 
     run_dir = Path(run_dir)
     cfg = read_run_config(run_dir)
