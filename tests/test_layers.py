@@ -16,7 +16,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
      "uuvrl.tasks.ids", "uuvrl.policy_file"),
     ("uuvrl.simulator",),
     ("uuvrl.tasks",),
-    ("uuvrl.envs", "uuvrl"),
+    ("uuvrl.envs", "uuvrl.sensing", "uuvrl"),
     ("uuvrl.controllers",),
     ("uuvrl.rollout", "uuvrl.demonstrations"),
     ("uuvrl.learning",),

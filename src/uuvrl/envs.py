@@ -31,6 +31,7 @@ from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
 from uuvrl.ocean import CurrentProfile, make_current
+from uuvrl.sensing import DelayLine, Sensors, delay_steps, sensor_bias
 from uuvrl.simulator import Simulator, StepResult
 from uuvrl.tasks import SCENARIOS, TASK_STATE_NAMES, Task, get_task, task_state_indices
 from uuvrl.tasks.base import REWARD_TERMS, TaskKernels
@@ -43,7 +44,7 @@ FloatArray = NDArray[np.float64]
 ENV_IDS: dict[str, dict[str, str]] = env_registrations()
 """Registered Gymnasium ids and their options (from the one task table, :mod:`uuvrl.tasks.ids`)."""
 INFO_KEYS: tuple[str, ...] = (
-    "state", "t", "thrust_command_n", "thrust_applied_n", "reference", "reward_terms",
+    "state", "measured_state", "t", "thrust_command_n", "thrust_applied_n", "reference", "reward_terms",
 )
 
 
@@ -111,7 +112,13 @@ class EnvOptions:
     thruster_lag_s: float = 0.0
     """First-order lag from commanded to produced thrust, s (0: none)."""
     obs_noise_std: float | Sequence[float] = 0.0
-    """Std of Gaussian noise added to the observation (scalar or one per entry), seeded."""
+    """Std of Gaussian noise added to the observation (scalar or one per entry), seeded; the
+    same samples reach ``info["measured_state"]`` (:mod:`uuvrl.sensing`)."""
+    sensor_bias: float | Sequence[float] = 0.0
+    """Constant sensor offset on ``[z, phi, theta, w, p, q]`` (m, rad, m/s, rad/s; scalar or 6), in
+    the observation entries that read them and in ``info["measured_state"]``."""
+    control_delay_steps: int = 0
+    """Control periods from an action to its application (0: none; zero thrust until then)."""
     initial_state: Sequence[float] | None = None
     """Explicit start: 6 task-state values ``[z, phi, theta, w, p, q]`` or a full vehicle
     state (the others 0); one row or one per env. Overrides the scenario's start."""
@@ -185,6 +192,9 @@ class EpisodeEngine:
         self.action_limit_n = self.limit_n[self.actuated]
         self.obs_dim = len(self.observation_names)
         self.noise_std = _noise_std(cfg.obs_noise_std, self.obs_dim)
+        self.sensors = Sensors(self.observation_names, self.state_idx, self.noise_std,
+                               sensor_bias(cfg.sensor_bias))
+        self.delay = DelayLine(n, len(self.actuated), delay_steps(cfg.control_delay_steps))
         self._initial = None if cfg.initial_state is None else self._initial_rows(cfg.initial_state)
         self._target = None if cfg.target is None else self._target_rows(cfg.target)
 
@@ -284,6 +294,7 @@ class EpisodeEngine:
         self.terms[:, rows] = 0.0
         if self.noise is not None:
             self.noise[rows] = np.stack(noises)
+        self.delay.clear(rows)
         self.task.reference_into(self.t, self.goal, self._ref)
 
     def step(
@@ -304,6 +315,7 @@ class EpisodeEngine:
         n = self.n
         if a.shape != (n, len(self.actuated)):
             raise ValueError(f"actions must have shape ({n}, {len(self.actuated)}), got {a.shape}")
+        a = self.delay.push(a)
         if self._all_actuated:
             _ACTION_THRUST(a, self.action_limit_n, out=self._cmd)
         else:
@@ -322,6 +334,8 @@ class EpisodeEngine:
                         self.dt, self.x, self.t, self._t_next, self.steps, self._thr_rows,
                         self.terms, nxt.state, self._next_thr, reward, terminated, truncated, obs,
                         self._ref)
+        if self.sensors.biased:
+            obs += self.sensors.obs_bias
         return obs, reward, terminated, truncated
 
     def observe(self) -> NDArray[np.float32]:
@@ -329,6 +343,8 @@ class EpisodeEngine:
         obs = np.empty((self.n, self.obs_dim), dtype=np.float32)
         self.task.observe_into(self.x, self.state_idx, self.t, self.goal, self._obs_code,
                                self.noise_std, self._noise_arg, self.steps, obs)
+        if self.sensors.biased:
+            obs += self.sensors.obs_bias
         return obs
 
     def reference(self) -> FloatArray:
@@ -339,6 +355,7 @@ class EpisodeEngine:
         """Info arrays of every row: the keys of :data:`INFO_KEYS`, each with a leading n axis."""
         return {
             "state": self.x.copy(),
+            "measured_state": self.sensors.measured(self.x, self.noise, self.steps),
             "t": self.t.copy(),
             "thrust_command_n": self.prev_cmd_n.copy(),
             "thrust_applied_n": self.applied_n.copy(),
@@ -351,6 +368,8 @@ class EpisodeEngine:
         thrust = self._thr_rows[:2, i].copy()  # commanded, applied: one copy, two rows
         return {
             "state": self.x[i].copy(),
+            "measured_state": self.sensors.measured(
+                self.x[i:i + 1], None if self.noise is None else self.noise[i:i + 1], self.steps[i:i + 1])[0],
             "t": float(self.t[i]),
             "thrust_command_n": thrust[0],
             "thrust_applied_n": thrust[1],

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from uuvrl.controllers.base import CONTROLLER_INFO_KEYS, Controller, batch_info
+from uuvrl.controllers.base import CONTROLLER_INFO_KEYS, MEASURED_STATE_KEY, Controller, batch_info
 
 FloatArray = NDArray[np.float64]
 
@@ -325,6 +325,8 @@ def run_episodes(
     done = np.zeros(n, dtype=bool)
     while not done.all():
         batched = {k: np.asarray(info[k]) for k in CONTROLLER_INFO_KEYS}
+        if MEASURED_STATE_KEY in info:
+            batched[MEASURED_STATE_KEY] = np.asarray(info[MEASURED_STATE_KEY])
         batched["t"] = batched["t"].reshape(n)
         actions = np.asarray(controller.act(np.asarray(obs, dtype=np.float64).reshape(n, -1), batched))
         ctrl_rows = [_terms_row(controller, i) for i in range(n)]

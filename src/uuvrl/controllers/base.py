@@ -8,7 +8,11 @@ may rely on are:
   ``[z, phi, theta, w, p, q]`` in m, rad, rad, m/s, rad/s, rad/s);
 - ``"reference"``: what the task asks for (N, k) (task 1: ``[z, phi, theta]`` targets; task 2:
   ``[z_ref]``);
-- ``"t"``: each environment's time at the start of the step (N,), s.
+- ``"t"``: each environment's time at the start of the step (N,), s;
+- ``"measured_state"`` (optional, same shape as ``"state"``): what the sensors report, with the
+  observation's noise and the sensor bias (:mod:`uuvrl.sensing`). Where an env gives it, the
+  model-based controllers (PID, LQR, MPC) act on it, as a real one would; ``"state"`` stays the
+  true state, for metrics and plots.
 
 ``act`` returns normalised actions (N, n_thr) in ``[-1, 1]``; the env maps them to newtons with
 ``uuvrl.envs.action_to_thrust`` (``thrust = action * limit``).
@@ -26,6 +30,8 @@ FloatArray = NDArray[np.float64]
 
 CONTROLLER_INFO_KEYS: tuple[str, ...] = ("state", "reference", "t")
 """The ``info`` entries every controller may read (batched along axis 0)."""
+MEASURED_STATE_KEY = "measured_state"
+"""The optional ``info`` entry with the sensors' view of ``state`` (used instead of it when given)."""
 
 
 @runtime_checkable
@@ -49,7 +55,7 @@ def batch_info(info: Mapping[str, Any]) -> dict[str, Any]:
     entries are passed through unchanged.
     """
     out = dict(info)
-    for key in CONTROLLER_INFO_KEYS:
+    for key in (*CONTROLLER_INFO_KEYS, MEASURED_STATE_KEY):
         if key not in info:
             continue
         arr = np.asarray(info[key], dtype=np.float64)
@@ -60,7 +66,8 @@ def batch_info(info: Mapping[str, Any]) -> dict[str, Any]:
 def check_info(
     info: Mapping[str, Any], n_envs: int, n_state: int
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Validated (state (N, n_x), reference (N, k), t (N,)) from a batched ``info``.
+    """Validated (state (N, n_x), reference (N, k), t (N,)) from a batched ``info``; the state is
+    ``info["measured_state"]`` where the info has it, else ``info["state"]``.
 
     Raises ``KeyError``/``ValueError`` naming the missing key or the bad shape.
     """
@@ -69,7 +76,7 @@ def check_info(
             raise KeyError(
                 f"controller info is missing {key!r}; it needs {list(CONTROLLER_INFO_KEYS)}"
             )
-    state = np.asarray(info["state"], dtype=np.float64)
+    state = np.asarray(info.get(MEASURED_STATE_KEY, info["state"]), dtype=np.float64)
     ref = np.asarray(info["reference"], dtype=np.float64)
     t = np.asarray(info["t"], dtype=np.float64)
     if state.shape != (n_envs, n_state):

@@ -5,7 +5,11 @@ with ``e = reference - measurement``:
 
 - the derivative acts on the measurement, ``D = -Kd (y_k - y_{k-1}) / dt`` (a backward
   difference, 0 on an episode's first step), so a reference step or a moving reference gives
-  no derivative kick and the term means the same at any ``dt``;
+  no derivative kick and the term means the same at any ``dt``. As on a real controller, ``y``
+  there is the measurement through a first-order low-pass filter of time constant
+  ``derivative_filter_s`` (``tau dy_f/dt = y - y_f``, discretised
+  ``y_f += dt / (tau + dt) (y - y_f)``, started at the first measurement; default 0.2 s), so
+  sensor noise is not differentiated raw; P and I act on the unfiltered measurement;
 - the integral is the rectangle sum ``int += e dt`` with two anti-windup guards: conditional
   integration (no integration on a step whose output is saturated and whose error pushes
   further into the saturation) and a clamp ``|Ki int| <= integral_limit * output_limit``;
@@ -116,8 +120,15 @@ class PIDConfig:
     """Clamp of the integral term as a fraction of the output limit (|Ki int| <= this x limit)."""
     conditional_integration: bool = True
     """Skip integration on steps whose output is saturated in the direction of the error."""
+    derivative_filter_s: float = 0.2
+    """Time constant of the first-order filter on the measurement the derivative acts on, s
+    (0: the raw measurement)."""
 
     def __post_init__(self) -> None:
+        if not (math.isfinite(self.derivative_filter_s) and self.derivative_filter_s >= 0):
+            raise ValueError(
+                f"PID derivative_filter_s must be finite and >= 0 (s), got {self.derivative_filter_s!r}"
+            )
         if self.reading not in READINGS:
             raise ValueError(f"PID reading {self.reading!r} is not one of {list(READINGS)}")
         if not (math.isfinite(self.integral_limit) and self.integral_limit >= 0):
@@ -140,7 +151,8 @@ class PIDLoop:
     """C independent PID loops (eq. 11) over a batch of N environments; see the module docstring.
 
     ``kp, ki, kd, output_limit`` are (C,); ``wrap`` (C,) marks angle channels whose error and
-    measurement increments are wrapped to (-pi, pi].
+    measurement increments are wrapped to (-pi, pi]; ``derivative_filter_s`` is the time
+    constant (s) of the low-pass filter on the measurement the derivative acts on (0: none).
     """
 
     def __init__(
@@ -153,9 +165,14 @@ class PIDLoop:
         integral_limit: float = 1.0,
         conditional_integration: bool = True,
         wrap: BoolArray | None = None,
+        derivative_filter_s: float = 0.0,
     ) -> None:
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"PID dt must be a finite number > 0 (s), got {dt!r}")
+        if not (math.isfinite(derivative_filter_s) and derivative_filter_s >= 0):
+            raise ValueError(f"PID derivative_filter_s must be >= 0 (s), got {derivative_filter_s!r}")
+        self.filter_gain = dt / (derivative_filter_s + dt)
+        """Weight of the new measurement in the derivative's filter (1: no filter)."""
         self.kp = np.asarray(kp, dtype=np.float64)
         self.ki = np.asarray(ki, dtype=np.float64)
         self.kd = np.asarray(kd, dtype=np.float64)
@@ -210,7 +227,9 @@ class PIDLoop:
             self.has_prev = self.has_prev & ~restart
         e = self._wrapped(r - y)
         p = self.kp * e
-        dy = self._wrapped(y - self.prev_measurement) / self.dt
+        y_f = np.where(self.has_prev[:, None],
+                       self.prev_measurement + self.filter_gain * self._wrapped(y - self.prev_measurement), y)
+        dy = self._wrapped(y_f - self.prev_measurement) / self.dt
         d = np.where(self.has_prev[:, None], -self.kd * dy, 0.0)
         candidate = self.integral + e * self.dt
         if self.conditional_integration:
@@ -222,7 +241,7 @@ class PIDLoop:
         self.p_term, self.i_term, self.d_term = p, i, d
         self.u_unsat = p + i + d
         self.u = np.clip(self.u_unsat, -self.output_limit, self.output_limit)
-        self.prev_measurement = y.copy()
+        self.prev_measurement = y_f
         self.has_prev = np.ones_like(self.has_prev)
         return self.u
 
@@ -326,6 +345,7 @@ class PIDController:
             np.array([g.kp for g in gains]), np.array([g.ki for g in gains]),
             np.array([g.kd for g in gains]), self.dt, out_limit, cfg.integral_limit,
             cfg.conditional_integration, wrap=np.array([False, True, True]),
+            derivative_filter_s=cfg.derivative_filter_s,
         )
         self.reset(1)
 
