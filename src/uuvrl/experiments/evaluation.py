@@ -183,7 +183,9 @@ def _onnx_file(run: Path, policy: PolicyFile) -> Path:
     return path
 
 
-def _env_for(loaded: LoadedController, scenario: Scenario) -> Any:
+def env_kwargs_for(loaded: LoadedController, scenario: Scenario) -> dict[str, Any]:
+    """Options of ``scenario``'s env for ``loaded``: the scenario's, with the controller's
+    observation set and period; raises if the controller was made for another task or period."""
     kwargs = scenario.env_kwargs()
     opts = dict(loaded.env_options)
     task = opts.pop("task", None)
@@ -201,7 +203,11 @@ def _env_for(loaded: LoadedController, scenario: Scenario) -> Any:
         # keep the scenario's duration (its default 600 steps at the task's own period)
         kwargs["max_steps"] = max(1, round(scenario.n_steps * scenario.control_period_s / opts["dt"]))
     kwargs.update(opts)
-    return gym.make(scenario.env_id, **kwargs)
+    return kwargs
+
+
+def _env_for(loaded: LoadedController, scenario: Scenario) -> Any:
+    return gym.make(scenario.env_id, **env_kwargs_for(loaded, scenario))
 
 
 def evaluate(

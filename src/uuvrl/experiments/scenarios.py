@@ -13,6 +13,12 @@ errors are averaged. Named scenarios (PAPER_NOTES):
 | ``task2-current`` | depth-tracking | same | ``paper-task2`` (30 cos(pi t / 50) on Z) |
 | ``task2-fault`` | depth-tracking | same | thruster 4 dead from t = 0 |
 
+A scenario file may also name its ``group`` (``nominal``, ``currents``, ``faults``, ``mismatch``,
+``sensing``: how the benchmark reads results, :mod:`uuvrl.experiments.benchmark`), a
+``model_scale`` (the plant's mass, added mass, damping and buoyancy as multipliers of the
+vehicle's parameters, while the controller keeps the nominal model), ``sensor_bias``,
+``thruster_lag_s`` and ``control_delay_steps`` (the env options of the same names).
+
 Task 1 runs 60 s at 0.1 s; its errors are averaged over [10, 60] s (the paper quotes "from 10
 to 60 s" for IL-TD3 under current). Task 2 runs 600 steps of 0.5 s (300 s); errors over the
 whole run.
@@ -22,6 +28,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,6 +44,12 @@ TASK_ENV_IDS: dict[tuple[str, str], str] = {
     (t.name, vehicle): eid for t in TASK_SPECS for vehicle, eid in t.env_ids.items()
 }
 """(task name, vehicle) -> Gymnasium id, from the one task table (:mod:`uuvrl.tasks.ids`)."""
+
+
+MODEL_SCALE_KEYS: tuple[str, ...] = ("mass", "added_mass", "damping", "buoyancy")
+"""Keys of a scenario's ``model_scale`` (multipliers of the plant's parameters, default 1)."""
+GROUP_PATTERN = re.compile(r"^[a-z][a-z0-9-]*$")
+"""What a scenario's ``group`` may be: lower-case letters, digits and hyphens."""
 
 
 class ScenarioError(ValueError):
@@ -73,6 +86,16 @@ class Scenario:
     """Std of Gaussian sensor noise on the observation."""
     window_s: tuple[float, float] | None = None
     """[start, end] of the error-averaging window, s (None: task 1 [10, end], task 2 whole)."""
+    group: str = "nominal"
+    """What the scenario varies, for results read per group (``nominal``, ``currents``, ...)."""
+    model_scale: Mapping[str, float] = field(default_factory=dict)
+    """Plant parameter multipliers by key of :data:`MODEL_SCALE_KEYS` (missing keys: 1)."""
+    sensor_bias: float | tuple[float, ...] = 0.0
+    """Constant sensor offset on ``[z, phi, theta, w, p, q]`` (scalar or 6; m, rad, m/s, rad/s)."""
+    thruster_lag_s: float = 0.0
+    """First-order lag from commanded to produced thrust, s."""
+    control_delay_steps: int = 0
+    """Control periods from an action to its application."""
 
     @property
     def env_id(self) -> str:
@@ -117,6 +140,15 @@ class Scenario:
             kw["target"] = list(self.target)
         if self.reference:
             kw["task_params"] = dict(self.reference)
+        # only where set, so that a scenario without them runs on any env version
+        if any(v != 1.0 for v in self.model_scale.values()):
+            kw["model_scale"] = dict(self.model_scale)
+        if self.sensor_bias != 0.0:
+            kw["sensor_bias"] = self.sensor_bias
+        if self.thruster_lag_s:
+            kw["thruster_lag_s"] = self.thruster_lag_s
+        if self.control_delay_steps:
+            kw["control_delay_steps"] = self.control_delay_steps
         return kw
 
     def to_dict(self) -> dict[str, Any]:
@@ -231,7 +263,45 @@ def scenario_from_dict(data: Mapping[str, Any], src: str = "scenario") -> Scenar
         if not 0 <= w[0] < w[1]:
             raise ScenarioError(f"{src}: field 'window_s' must be [start, end] with 0 <= start < end")
         kw["window_s"] = w
+    kw.update(_extra_fields(data, src))
     return Scenario(**kw)
+
+
+def _extra_fields(data: Mapping[str, Any], src: str) -> dict[str, Any]:
+    """The fields ``group``, ``model_scale``, ``sensor_bias``, ``thruster_lag_s`` and
+    ``control_delay_steps`` of a scenario mapping, validated."""
+    kw: dict[str, Any] = {}
+    group = data.get("group", "nominal")
+    if not isinstance(group, str) or not GROUP_PATTERN.match(group):
+        raise ScenarioError(f"{src}: field 'group' must be a lower-case name (letters, digits, '-'), "
+                            f"e.g. nominal, currents, faults, mismatch, sensing; got {group!r}")
+    kw["group"] = group
+    scale = data.get("model_scale") or {}
+    if not isinstance(scale, Mapping):
+        raise ScenarioError(f"{src}: field 'model_scale' must be a mapping with keys from "
+                            f"{list(MODEL_SCALE_KEYS)}, got {scale!r}")
+    bad = sorted(set(scale) - set(MODEL_SCALE_KEYS))
+    if bad:
+        raise ScenarioError(f"{src}: field 'model_scale' has unknown key(s) {bad}; allowed are "
+                            f"{list(MODEL_SCALE_KEYS)}")
+    kw["model_scale"] = {k: _positive(f"model_scale.{k}", v, src) for k, v in scale.items()}
+    bias = data.get("sensor_bias", 0.0)
+    if isinstance(bias, (list, tuple)):
+        kw["sensor_bias"] = _numbers("sensor_bias", bias, 6, src)
+    elif isinstance(bias, (int, float)) and not isinstance(bias, bool) and math.isfinite(bias):
+        kw["sensor_bias"] = float(bias)
+    else:
+        raise ScenarioError(f"{src}: field 'sensor_bias' must be a number or 6 numbers "
+                            f"[z, phi, theta, w, p, q], got {bias!r}")
+    lag = data.get("thruster_lag_s", 0.0)
+    if isinstance(lag, bool) or not isinstance(lag, (int, float)) or not math.isfinite(lag) or lag < 0:
+        raise ScenarioError(f"{src}: field 'thruster_lag_s' must be a number >= 0 (s), got {lag!r}")
+    kw["thruster_lag_s"] = float(lag)
+    delay = data.get("control_delay_steps", 0)
+    if isinstance(delay, bool) or not isinstance(delay, int) or delay < 0:
+        raise ScenarioError(f"{src}: field 'control_delay_steps' must be an integer >= 0, got {delay!r}")
+    kw["control_delay_steps"] = delay
+    return kw
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:

@@ -1,0 +1,7 @@
+# from 6 m up to 1 m, level
+name: odin-t1-deep-to-shallow
+group: nominal
+task: depth-attitude
+vehicle: odin
+initial_state: [6, 0, 0, 0, 0, 0]
+target: [1, 0, 0]
