@@ -68,6 +68,11 @@ class Sensors:
         self._bias_cols = np.asarray(state_idx)[np.flatnonzero(bias)]
         self._bias_vals = bias[np.flatnonzero(bias)]
 
+    def add_bias(self, obs: NDArray[np.float32]) -> None:
+        """Add the sensor bias to observations (n, obs_dim) in place."""
+        if self.biased:
+            obs += self.obs_bias
+
     def measured(self, x: FloatArray, noise: FloatArray | None, steps: NDArray[np.int64]) -> FloatArray:
         """Measured states (n, n_x) (new) for true states ``x`` at step counts ``steps``."""
         out = x.copy()
