@@ -91,7 +91,7 @@ def leaderboard(results: Results, controllers: Sequence[BenchController], entrie
             out.append({"controller": ctrl.label, "spec": ctrl.spec, "group": g, "scenarios": len(names),
                         "runs": int(x.shape[0]), "iqm": m, "iqm_low": lo, "iqm_high": hi,
                         "p_improve": p, "p_low": plo, "p_high": phi,
-                        "success_rate": sc.success_rate(x),
+                        "success_rate": sc.success_rate(x, y),
                         "failures": float(np.mean(x >= sc.FAIL_SCORE))})
     return out
 
@@ -111,8 +111,8 @@ def markdown(board: Sequence[Mapping[str, Any]], seeds: int, suite: str) -> str:
         f"# Benchmark leaderboard ({suite})", "",
         "Normalised error = episode error / the paper PID's on the same scenario (lower is better, "
         f"1 = PID, {sc.FAIL_SCORE:g} = failed or worse). IQM with a 95 % stratified-bootstrap interval; "
-        "P(better than PID) with its interval; success = fraction of runs better than the PID, "
-        f"averaged over scenarios. Runs = members x {seeds} episode seeds.", "",
+        "P(better than PID) with its interval; success = fraction of runs better than the PID's "
+        f"run of the same episode seed, averaged over scenarios. Runs = members x {seeds} episode seeds.", "",
         "| controller | group | scenarios | runs | IQM [95 % CI] | P(better than PID) [95 % CI] | "
         "success | failed |", "|---|---|---|---|---|---|---|---|",
     ]

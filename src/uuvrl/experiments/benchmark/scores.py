@@ -16,8 +16,8 @@ Definitions (one each, used by the leaderboard, the figures and the tests):
   with a 95 % stratified-bootstrap percentile interval (runs resampled within each scenario).
 - **probability of improvement** over the PID: ``P(X < Y)`` for a run ``X`` of the controller
   and ``Y`` of the PID on the same scenario (ties count half), averaged over scenarios.
-- **success rate**: the fraction of runs whose normalised error is below 1 (better than the
-  PID), averaged over scenarios.
+- **success rate**: the fraction of runs with a lower error than the PID's on the same scenario
+  and episode seed (the same noise and current draws), averaged over scenarios.
 - **performance profile**: the fraction of runs with normalised error <= tau, for each tau.
 
 The point estimates are rliable's (``rliable.metrics``: ``aggregate_iqm``,
@@ -130,10 +130,15 @@ def improvement_interval(scores: ArrayLike, baseline: ArrayLike, reps: int = BOO
     return (improvement_probability(x, y), *_percentile(np.concatenate(chunks)))
 
 
-def success_rate(scores: ArrayLike) -> float:
-    """Fraction of runs better than the PID (normalised error < 1), averaged over scenarios."""
-    x = np.asarray(scores, dtype=np.float64)
-    return float(np.mean(np.mean(x < 1.0, axis=0)))
+def success_rate(scores: ArrayLike, baseline: ArrayLike) -> float:
+    """Fraction of runs better than the PID's run of the same episode seed, averaged over
+    scenarios: ``scores`` (members x seeds, scenarios) in member-then-seed order, ``baseline``
+    (seeds, scenarios)."""
+    x, y = np.asarray(scores, dtype=np.float64), np.asarray(baseline, dtype=np.float64)
+    if x.shape[0] % y.shape[0]:
+        raise ValueError(f"success_rate: {x.shape[0]} runs are not members x {y.shape[0]} seeds")
+    paired = np.tile(y, (x.shape[0] // y.shape[0], 1))
+    return float(np.mean(np.mean(x < paired, axis=0)))
 
 
 def performance_profile(scores: ArrayLike, taus: Sequence[float]) -> FloatArray:
