@@ -46,7 +46,7 @@ def test_shipped_suite_covers_tasks_vehicles_and_groups():
     ("control_delay_steps", 1.5, "field 'control_delay_steps'"),
 ])
 def test_scenario_fields_are_validated_with_the_field_named(field, value, says):
-    with pytest.raises(ScenarioError, match="bad.yaml") as err:
+    with pytest.raises(ScenarioError, match=r"bad\.yaml") as err:
         scenario_from_dict({"name": "x", field: value}, "bad.yaml")
     assert says in str(err.value)
 

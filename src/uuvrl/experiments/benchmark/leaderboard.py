@@ -41,8 +41,7 @@ def collect(units: Sequence[Mapping[str, Any]], entries: Sequence[SuiteEntry]) -
     pid: dict[str, float] = {}
     for u in units:
         if u["key"] == BASELINE:
-            errs = [ep["error"] for ep in u["episodes"]]
-            ok = [e for e in errs if e is not None and math.isfinite(e)]
+            ok = [e for e in (ep["error"] for ep in u["episodes"]) if e is not None and math.isfinite(e)]
             pid[u["scenario"]["name"]] = float(np.mean(ok)) if ok else math.nan
     by: dict[str, dict[str, list[float]]] = {}
     rows = []

@@ -80,8 +80,7 @@ def _loaded(spec: str) -> LoadedController:
 
 def run_unit(member: str, scenario_file: str, seeds: int) -> dict[str, Any]:
     """Episodes ``0..seeds-1`` of controller ``member`` on the scenario in ``scenario_file``."""
-    from uuvrl.envs import UUVVectorEnv, register_envs
-    from uuvrl.envs import ENV_IDS
+    from uuvrl.envs import ENV_IDS, UUVVectorEnv, register_envs
     from uuvrl.rollout import run_episodes
 
     register_envs()
@@ -136,7 +135,8 @@ class Unit:
 def plan(controllers: Sequence[BenchController], entries: Sequence[SuiteEntry], out: Path,
          seeds: int) -> tuple[list[Unit], list[Unit]]:
     """(to run, already done) units of every controller member on every scenario it runs on."""
-    todo, done = [], []
+    todo: list[Unit] = []
+    done: list[Unit] = []
     for ctrl in controllers:
         for i, _member in enumerate(ctrl.members):
             for e in entries:
