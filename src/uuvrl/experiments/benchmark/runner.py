@@ -6,7 +6,9 @@ A controller is anything ``uuvrl evaluate`` accepts (:func:`~uuvrl.experiments.e
 or a folder of run folders (one per training seed; its members). Episode ``k`` of a unit starts
 from seed ``k``, so a unit is deterministic and every controller meets the same noise and
 current draws. A unit whose file exists with the same scenario and seeds is not run again
-(resume); a controller made for another task or vehicle than a scenario's skips it.
+(resume); a controller made for another task or vehicle than a scenario's skips it. A named
+controller (PID, LQR, MPC) is built for the nominal vehicle, so a scenario's ``model_scale``
+is a model error it meets, as a trained policy meets it.
 """
 
 from __future__ import annotations
@@ -87,8 +89,13 @@ def run_unit(member: str, scenario_file: str, seeds: int) -> dict[str, Any]:
     scenario = load_scenario(scenario_file)
     loaded = _loaded(member)
     t0 = time.perf_counter()
-    env = UUVVectorEnv(num_envs=seeds, **{**ENV_IDS[scenario.env_id], **env_kwargs_for(loaded, scenario)})
-    controller = loaded.for_env(env, scenario.task)
+    kwargs = {**ENV_IDS[scenario.env_id], **env_kwargs_for(loaded, scenario)}
+    env = UUVVectorEnv(num_envs=seeds, **kwargs)
+    # a model-based controller is built for the nominal vehicle: the plant's model_scale is the
+    # mismatch it meets, not a model it is told about
+    nominal = {k: v for k, v in kwargs.items() if k != "model_scale"}
+    design_env = env if nominal == kwargs else UUVVectorEnv(num_envs=seeds, **nominal)
+    controller = loaded.for_env(design_env, scenario.task)
     records = run_episodes(controller, env, seed=0, label=loaded.label)
     env.close()
     episodes = []
