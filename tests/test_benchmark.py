@@ -214,3 +214,25 @@ def test_cli_lists_the_suite_and_needs_rliable(monkeypatch, capsys, tmp_path):
     monkeypatch.setitem(sys.modules, "rliable", None)
     assert main(["benchmark", "--out", str(tmp_path)]) == 2
     assert "pip install 'uuvrl[stats]'" in capsys.readouterr().err
+
+
+def test_named_controllers_are_built_for_the_nominal_vehicle(tmp_path, monkeypatch):
+    import dataclasses
+
+    from uuvrl.experiments.benchmark import runner
+    from uuvrl.experiments.evaluation import load_controller
+    from uuvrl.vehicles import get_vehicle
+
+    path = tmp_path / "heavy.yaml"
+    path.write_text(yaml.safe_dump({"name": "heavy", "model_scale": {"mass": 1.5}, "duration_s": 1.0}))
+    real = load_controller("pid")
+    seen = []
+
+    def build(env, task):
+        seen.append(env.unwrapped.vehicle.params.m)
+        return real.for_env(env, task)
+
+    monkeypatch.setattr(runner, "_loaded", lambda spec: dataclasses.replace(real, build=build))
+    result = runner.run_unit("pid", str(path), 1)
+    assert seen == [get_vehicle("odin").params.m]
+    assert result["scenario"]["model_scale"] == {"mass": 1.5}
