@@ -229,10 +229,11 @@ def test_named_controllers_are_built_for_the_nominal_vehicle(tmp_path, monkeypat
     seen = []
 
     def build(env, task):
-        seen.append(env.unwrapped.vehicle.params.m)
+        seen.append(np.array(env.unwrapped.vehicle.params))
         return real.for_env(env, task)
 
     monkeypatch.setattr(runner, "_loaded", lambda spec: dataclasses.replace(real, build=build))
     result = runner.run_unit("pid", str(path), 1)
-    assert seen == [get_vehicle("odin").params.m]
+    assert len(seen) == 1
+    np.testing.assert_array_equal(seen[0], get_vehicle("odin").params)
     assert result["scenario"]["model_scale"] == {"mass": 1.5}
