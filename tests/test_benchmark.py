@@ -224,7 +224,7 @@ def test_named_controllers_are_built_for_the_nominal_vehicle(tmp_path, monkeypat
     from uuvrl.vehicles import get_vehicle
 
     path = tmp_path / "heavy.yaml"
-    path.write_text(yaml.safe_dump({"name": "heavy", "model_scale": {"mass": 1.5}, "duration_s": 1.0}))
+    path.write_text(yaml.safe_dump({"name": "heavy", "model_scale": {"mass": 1.5}, "duration_s": 11.0}))
     real = load_controller("pid")
     seen = []
 
