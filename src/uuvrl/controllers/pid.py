@@ -8,8 +8,9 @@ with ``e = reference - measurement``:
   no derivative kick and the term means the same at any ``dt``. As on a real controller, ``y``
   there is the measurement through a first-order low-pass filter of time constant
   ``derivative_filter_s`` (``tau dy_f/dt = y - y_f``, discretised
-  ``y_f += dt / (tau + dt) (y - y_f)``, started at the first measurement; default 0.2 s), so
-  sensor noise is not differentiated raw; P and I act on the unfiltered measurement;
+  ``y_f += dt / (tau + dt) (y - y_f)``, started at the first measurement), so sensor noise is
+  not differentiated raw; P and I act on the unfiltered measurement. The paper's PID has no
+  filter (``derivative_filter_s = 0``); ``pid:derivative_filter_s=0.2`` turns one on;
 - the integral is the rectangle sum ``int += e dt`` with two anti-windup guards: conditional
   integration (no integration on a step whose output is saturated and whose error pushes
   further into the saturation) and a clamp ``|Ki int| <= integral_limit * output_limit``;
@@ -120,9 +121,10 @@ class PIDConfig:
     """Clamp of the integral term as a fraction of the output limit (|Ki int| <= this x limit)."""
     conditional_integration: bool = True
     """Skip integration on steps whose output is saturated in the direction of the error."""
-    derivative_filter_s: float = 0.2
+    derivative_filter_s: float = 0.0
     """Time constant of the first-order filter on the measurement the derivative acts on, s
-    (0: the raw measurement)."""
+    (0: the raw measurement, the paper's PID; a filter gives the controller memory beyond the
+    observation, which behaviour cloning of the PID cannot copy)."""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.derivative_filter_s) and self.derivative_filter_s >= 0):
