@@ -193,4 +193,15 @@ def _current(kind: str, size: float, u: float, signs: list[float], seed: int, sp
     return make_current("gauss-markov", mean_ned=mean, sigma=(0.1 * size,) * 3, seed=seed, shared=True)
 
 
-__all__ = ["CURRENT_KINDS", "DomainRandomisation", "World", "draw_world"]
+def runaway_bounds(value: Any) -> tuple[float, float]:
+    """The env option ``runaway`` checked: ``(depth_m, angle_rad)``."""
+    try:
+        depth, angle = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"option 'runaway' must be [depth_m, angle_rad], got {value!r}") from None
+    if not (math.isfinite(depth) and depth > 0 and math.isfinite(angle) and 0 < angle <= math.pi):
+        raise ValueError(f"option 'runaway' needs depth_m > 0 and angle_rad in (0, pi], got {value!r}")
+    return depth, angle
+
+
+__all__ = ["CURRENT_KINDS", "DomainRandomisation", "World", "draw_world", "runaway_bounds"]

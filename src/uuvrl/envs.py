@@ -30,8 +30,9 @@ from gymnasium.vector import AutoresetMode
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
-from uuvrl.domain import DomainRandomisation, World, draw_world
+from uuvrl.domain import DomainRandomisation, World, draw_world, runaway_bounds
 from uuvrl.ocean import CurrentProfile, make_current
+from uuvrl.sensing import DelayLine, Sensors, delay_steps, sensor_bias
 from uuvrl.simulator import Simulator, StepResult
 from uuvrl.tasks import SCENARIOS, TASK_STATE_NAMES, Task, get_task, task_state_indices
 from uuvrl.tasks.base import REWARD_TERMS, TaskKernels
@@ -45,7 +46,7 @@ FloatArray = NDArray[np.float64]
 ENV_IDS: dict[str, dict[str, str]] = env_registrations()
 """Registered Gymnasium ids and their options (from the one task table, :mod:`uuvrl.tasks.ids`)."""
 INFO_KEYS: tuple[str, ...] = (
-    "state", "t", "thrust_command_n", "thrust_applied_n", "reference", "reward_terms",
+    "state", "measured_state", "t", "thrust_command_n", "thrust_applied_n", "reference", "reward_terms",
 )
 
 
@@ -113,7 +114,12 @@ class EnvOptions:
     thruster_lag_s: float = 0.0
     """First-order lag from commanded to produced thrust, s (0: none)."""
     obs_noise_std: float | Sequence[float] = 0.0
-    """Std of Gaussian noise added to the observation (scalar or one per entry), seeded."""
+    """Std of Gaussian noise on the observation (scalar or one per entry), seeded; the same
+    samples reach ``info["measured_state"]`` (:mod:`uuvrl.sensing`)."""
+    sensor_bias: float | Sequence[float] = 0.0
+    """Sensor offset on ``[z, phi, theta, w, p, q]`` (scalar or 6), as the noise is applied."""
+    control_delay_steps: int = 0
+    """Control periods from an action to its application (0: none; zero thrust until then)."""
     initial_state: Sequence[float] | None = None
     """Explicit start: 6 task-state values ``[z, phi, theta, w, p, q]`` or a full vehicle
     state (the others 0); one row or one per env. Overrides the scenario's start."""
@@ -170,7 +176,7 @@ class EpisodeEngine:
                              f"per env (UUVEnv or a vector env of 1), got {n}")
         if not self.model_scale.nominal:
             self.vehicle = scaled_vehicle(self.vehicle.name, self.model_scale)
-        self.runaway = None if cfg.runaway is None else _runaway_bounds(cfg.runaway)
+        self.runaway = None if cfg.runaway is None else runaway_bounds(cfg.runaway)
         self.world: World | None = None
         """This episode's draw under ``domain`` (None without it)."""
         self.observation: str = self.task.default_observation if cfg.observation is None else cfg.observation
@@ -213,6 +219,9 @@ class EpisodeEngine:
         self.action_limit_n = self.limit_n[self.actuated]
         self.obs_dim = len(self.observation_names)
         self.noise_std = _noise_std(cfg.obs_noise_std, self.obs_dim)
+        self.sensors = Sensors(self.observation_names, self.state_idx, self.noise_std,
+                               sensor_bias(cfg.sensor_bias))
+        self.delay = DelayLine(n, len(self.actuated), delay_steps(cfg.control_delay_steps))
         self._initial = None if cfg.initial_state is None else self._initial_rows(cfg.initial_state)
         self._target = None if cfg.target is None else self._target_rows(cfg.target)
 
@@ -318,6 +327,7 @@ class EpisodeEngine:
         self.terms[:, rows] = 0.0
         if self.noise is not None:
             self.noise[rows] = np.stack(noises)
+        self.delay.clear(rows)
         if self.domain is not None and self.domain.active:
             self._draw_world(rngs[0])
         self.task.reference_into(self.t, self.goal, self._ref)
@@ -356,6 +366,7 @@ class EpisodeEngine:
         n = self.n
         if a.shape != (n, len(self.actuated)):
             raise ValueError(f"actions must have shape ({n}, {len(self.actuated)}), got {a.shape}")
+        a = self.delay.push(a)
         if self._all_actuated:
             _ACTION_THRUST(a, self.action_limit_n, out=self._cmd)
         else:
@@ -374,6 +385,7 @@ class EpisodeEngine:
                         self.dt, self.x, self.t, self._t_next, self.steps, self._thr_rows,
                         self.terms, nxt.state, self._next_thr, reward, terminated, truncated, obs,
                         self._ref)
+        self.sensors.add_bias(obs)
         if self.runaway is not None:
             self._truncate_runaway(truncated, active)
         return obs, reward, terminated, truncated
@@ -399,6 +411,7 @@ class EpisodeEngine:
         obs = np.empty((self.n, self.obs_dim), dtype=np.float32)
         self.task.observe_into(self.x, self.state_idx, self.t, self.goal, self._obs_code,
                                self.noise_std, self._noise_arg, self.steps, obs)
+        self.sensors.add_bias(obs)
         return obs
 
     def reference(self) -> FloatArray:
@@ -409,6 +422,7 @@ class EpisodeEngine:
         """Info arrays of every row: the keys of :data:`INFO_KEYS`, each with a leading n axis."""
         return {
             "state": self.x.copy(),
+            "measured_state": self.sensors.measured(self.x, self.noise, self.steps),
             "t": self.t.copy(),
             "thrust_command_n": self.prev_cmd_n.copy(),
             "thrust_applied_n": self.applied_n.copy(),
@@ -421,6 +435,8 @@ class EpisodeEngine:
         thrust = self._thr_rows[:2, i].copy()  # commanded, applied: one copy, two rows
         return {
             "state": self.x[i].copy(),
+            "measured_state": self.sensors.measured(
+                self.x[i:i + 1], None if self.noise is None else self.noise[i:i + 1], self.steps[i:i + 1])[0],
             "t": float(self.t[i]),
             "thrust_command_n": thrust[0],
             "thrust_applied_n": thrust[1],
@@ -490,16 +506,6 @@ def _commit(active, x, t, t_next, steps, thr_rows, terms, new_x, new_thr, new_te
         steps[i] += 1
         t[i] = t_next[i]
         t_next[i] = float(steps[i] + 1) * dt
-
-
-def _runaway_bounds(value: Any) -> tuple[float, float]:
-    try:
-        depth, angle = (float(v) for v in value)
-    except (TypeError, ValueError):
-        raise ValueError(f"option 'runaway' must be [depth_m, angle_rad], got {value!r}") from None
-    if not (math.isfinite(depth) and depth > 0 and math.isfinite(angle) and 0 < angle <= math.pi):
-        raise ValueError(f"option 'runaway' needs depth_m > 0 and angle_rad in (0, pi], got {value!r}")
-    return depth, angle
 
 
 def _positive(name: str, value: Any) -> float:

@@ -203,7 +203,9 @@ def _onnx_file(run: Path, policy: PolicyFile) -> Path:
     return path
 
 
-def _env_for(loaded: LoadedController, scenario: Scenario) -> Any:
+def env_kwargs_for(loaded: LoadedController, scenario: Scenario) -> dict[str, Any]:
+    """Options of ``scenario``'s env for ``loaded``: the scenario's, with the controller's
+    observation set and period; raises if the controller was made for another task or period."""
     kwargs = scenario.env_kwargs()
     opts = dict(loaded.env_options)
     task = opts.pop("task", None)
@@ -221,6 +223,11 @@ def _env_for(loaded: LoadedController, scenario: Scenario) -> Any:
         # keep the scenario's duration (its default 600 steps at the task's own period)
         kwargs["max_steps"] = max(1, round(scenario.n_steps * scenario.control_period_s / opts["dt"]))
     kwargs.update(opts)
+    return kwargs
+
+
+def _env_for(loaded: LoadedController, scenario: Scenario) -> Any:
+    kwargs = env_kwargs_for(loaded, scenario)
     try:
         env = gym.make(scenario.env_id, **kwargs)
     except ValueError as err:
