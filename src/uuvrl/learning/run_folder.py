@@ -29,9 +29,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
-from uuvrl.io import FileFormatError, atomic_path, atomic_write_text
+from uuvrl.io import FileFormatError, atomic_path, atomic_write_text, load_yaml
 from uuvrl.learning.config import Config, config_from_dict, dump_config
 
 CONFIG_FILE = "config.yaml"
@@ -171,7 +170,7 @@ def read_run_config(run_dir: str | Path) -> Config:
     path = Path(run_dir) / CONFIG_FILE
     if not path.exists():
         raise FileNotFoundError(f"no {CONFIG_FILE} in run folder {run_dir}")
-    data: Any = yaml.safe_load(path.read_text(encoding="utf-8"))
+    data: Any = load_yaml(path, "run config")
     try:
         return config_from_dict(data)
     except ValueError as err:

@@ -66,6 +66,7 @@ from uuvrl.learning.run_folder import (
     write_run_config,
 )
 from uuvrl.learning.validation import BEST_DIR, LAST_DIR, Validator
+from uuvrl.simulator import SimulationError
 
 __all__ = ["CHECKPOINT_FILE", "EpisodeEnd", "ProgressRow", "Trainer", "episode_seed", "evaluate_actor",
            "export_run", "make_env", "make_expert", "make_lanes", "make_learner_env",
@@ -349,7 +350,13 @@ class Trainer:
             if not self.lanes_state[s].in_episode:
                 self._begin(s)
         while True:
-            ended = self._step(active)
+            try:
+                ended = self._step(active)
+            except SimulationError as err:  # name the run, seed, episode and the config behind it
+                lanes = [self.lanes_state[s] for s in active]
+                where = ", ".join(f"seed {x.seed} episode {x.episodes + 1} step {x.steps}" for x in lanes)
+                raise SimulationError(f"training {self.cfg.algo.name} on {self.cfg.env.env_id} "
+                                      f"({self.run_dir}; {where}): {err}") from None
             if ended:
                 return ended
 
