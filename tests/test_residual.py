@@ -4,6 +4,7 @@ within +/- scale, and a trained run evaluates as PID + scale * actor through loa
 from __future__ import annotations
 
 import csv
+import math
 import json
 from pathlib import Path
 from typing import Any
@@ -211,3 +212,36 @@ def test_residual_controller_checks_its_parts() -> None:
         ResidualController(pid, policy, 0.3)
     with pytest.raises(ValueError, match="scale"):
         ResidualController(pid, pid, 0.0)
+
+
+@pytest.mark.parametrize("n_seeds", [1, 2])
+def test_actor_burn_in_trains_the_critics_only_then_the_actor(n_seeds: int) -> None:
+    """``algo.actor_burn_in_steps``: after the warm-up, updates train the critics (and move
+    their targets) while the actor stays the PID; after it, the actor learns."""
+    from uuvrl.learning.trainer import make_lanes
+
+    cfg = _cfg(actor_burn_in_steps=30, updates_per_step=1, policy_delay=1)
+    cfg = apply_overrides(cfg, [f"train.n_seeds={n_seeds}"])
+    lanes = make_lanes(6, 4, cfg, list(range(n_seeds)))
+    rng = np.random.default_rng(0)
+    for s in range(n_seeds):
+        rb = lanes.replay(s)
+        rb.add(rng.normal(size=(10, 6)), rng.uniform(-1, 1, (10, 4)), rng.normal(size=10),
+               rng.normal(size=(10, 6)), np.zeros(10))
+        lanes.begin_episode(s)
+    actor0 = [p.detach().clone() for p in lanes.actor_of(0).parameters()]
+
+    def step(k: int) -> None:
+        for _ in range(k):
+            for s in range(n_seeds):
+                rb = lanes.replay(s)
+                rb.add(rng.normal(size=(1, 6)), rng.uniform(-1, 1, (1, 4)), rng.normal(size=1),
+                       rng.normal(size=(1, 6)), np.zeros(1))
+            lanes.acting_phases()  # the loop asks for the phases before each step
+            lanes.learn_step(list(range(n_seeds)), [None] * n_seeds)
+
+    step(15)  # buffer 25 <= warm-up 0 + burn-in 30: critics only
+    assert all(torch.equal(a, b) for a, b in zip(actor0, lanes.actor_of(0).parameters()))
+    assert not math.isnan(lanes.end_episode(0)["critic_loss"])  # the critics did learn
+    step(20)  # past the burn-in: the actor moves
+    assert not all(torch.equal(a, b) for a, b in zip(actor0, lanes.actor_of(0).parameters()))

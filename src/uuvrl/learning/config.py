@@ -181,6 +181,10 @@ class AlgoConfig:
         "actor's first RL update (0 = the paper's Algorithm 1; docs/learning.md)", 0, 10**7
     )
     warmup_steps: int = _f(6_000, "TD3/DDPG: uniform-random action steps before learning", 0, 10**7)
+    actor_burn_in_steps: int = _f(
+        0, "TD3 family (td3, ddpg, residual-td3): env steps after the warm-up whose updates train "
+        "the critics only, the actor fixed, so its first gradient comes from a critic that has "
+        "learnt (0 = off; docs/learning.md)", 0, 10**7)
     bc_batch_size: int = _f(64, "BC mini-batch size K", 1, 100_000)
     bc_iterations: int = _f(10, "BC gradient steps per episode (paper's T = 10)", 0, 100_000)
     bc_lr: float = _f(1e-3, "BC Adam learning rate lambda", 0, 1, lo_open=True)

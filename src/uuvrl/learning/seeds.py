@@ -40,7 +40,7 @@ from uuvrl.learning.config import AlgoConfig, Config, SpeedConfig
 from uuvrl.learning.il_td3 import warmup_rounds
 from uuvrl.learning.networks import Actor
 from uuvrl.learning.replay import ReplayBuffer
-from uuvrl.learning.td3 import TD3, fast_settings
+from uuvrl.learning.td3 import TD3, burning_in, fast_settings
 
 
 def _zeros_like(ts: Sequence[torch.Tensor]) -> list[torch.Tensor]:
@@ -253,8 +253,15 @@ class SeedBatchAgent:
 
     def learn_step(self, lanes: Sequence[int], next_obs: Sequence[torch.Tensor | None]) -> None:
         """``updates_per_step`` updates of every seed in the RL phase."""
-        if self._step_phase == "rl":
-            self.train(self.cfg.updates_per_step)
+        if self._step_phase != "rl":
+            return
+        n = self.cfg.updates_per_step
+        if not self.imitation and burning_in(self.cfg, len(self.replays[0])):  # lockstep: one length
+            self.train(n, critic_only=True)
+            with torch.no_grad():
+                torch._foreach_lerp_(self.qf_target, self.qf, 1.0 - (1.0 - self.cfg.tau) ** n)
+            return
+        self.train(n)
 
     def end_episode(self, s: int) -> dict[str, float]:
         """BC for seed ``s`` after an episode that began in the imitation phase (as a single

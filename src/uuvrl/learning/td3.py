@@ -174,6 +174,14 @@ class TD3:
         for online, target in ((self.actor, self.actor_target), (self.qf, self.qf_target)):
             torch._foreach_lerp_(list(target.parameters()), list(online.parameters()), tau)
 
+    @torch.no_grad()
+    def soft_update_critics(self, n_updates: int) -> None:
+        """The critics' targets moved as ``n_updates`` soft updates would move them towards the
+        current critics (``1 - (1 - tau)^n`` of the way), the actor's target left as it is:
+        what the critic-only updates of an actor burn-in are followed by."""
+        w = 1.0 - (1.0 - self.cfg.tau) ** n_updates
+        torch._foreach_lerp_(list(self.qf_target.parameters()), list(self.qf.parameters()), w)
+
     def train(self, replay: ReplayBuffer, n_updates: int, critic_only: bool = False,
               next_obs: torch.Tensor | None = None) -> None:
         """``n_updates`` critic updates on fresh mini-batches of ``batch_size`` (the fast path
@@ -317,8 +325,14 @@ class TD3Agent:
     def learn_step(self, replay: ReplayBuffer, next_obs: torch.Tensor | None = None) -> None:
         """After each env step: ``updates_per_step`` TD3 updates in the RL phase (``next_obs``:
         what :meth:`act` is called with next, see :meth:`TD3.train`)."""
-        if self.phase == "rl":
-            self.td3.train(replay, self.cfg.updates_per_step, next_obs=next_obs)
+        if self.phase != "rl":
+            return
+        n = self.cfg.updates_per_step
+        if burning_in(self.cfg, len(replay)):
+            self.td3.train(replay, n, critic_only=True)
+            self.td3.soft_update_critics(n)
+            return
+        self.td3.train(replay, n, next_obs=next_obs)
 
     def end_episode(self, replay: ReplayBuffer) -> dict[str, float]:
         """Per-episode statistics (NaN where a quantity was not trained)."""
@@ -345,6 +359,12 @@ class TD3Agent:
 def make_td3_agent(obs_dim: int, act_dim: int, cfg: Config, seed: int) -> TD3Agent:
     """The registry's factory of TD3 and DDPG (``algo`` holds the switches between them)."""
     return TD3Agent(obs_dim, act_dim, cfg.algo, seed, cfg.resolved_speed())
+
+
+def burning_in(algo: AlgoConfig, buffer_len: int) -> bool:
+    """Whether the actor burn-in (``algo.actor_burn_in_steps`` after the warm-up) is on at a
+    buffer of ``buffer_len`` transitions: critic-only updates, the actor fixed."""
+    return buffer_len <= algo.warmup_steps + algo.actor_burn_in_steps and algo.actor_burn_in_steps > 0
 
 
 def warmup_steps(algo: AlgoConfig) -> int:
