@@ -4,8 +4,8 @@ within +/- scale, and a trained run evaluates as PID + scale * actor through loa
 from __future__ import annotations
 
 import csv
-import math
 import json
+import math
 from pathlib import Path
 from typing import Any
 
