@@ -64,10 +64,12 @@ def test_run_exports_the_best_actor_and_keeps_the_last(tmp_path: Path) -> None:
     run = tmp_path / "run"
     Trainer(_cfg(), run).run()
     rows = read_validation(run / "validation.csv")
-    assert [int(r["episode"]) for r in rows] == [2, 4]
+    assert [int(r["episode"]) for r in rows] == [0, 2, 4]
+    assert rows[0]["phase"] == "init" and float(rows[0]["score"]) == pytest.approx(1.0, abs=1e-9)
     scores = [float(r["score"]) for r in rows]
-    best_episode = int(rows[int(np.argmin(scores))]["episode"])
-    assert int(rows[0]["best"]) == 1
+    best_episode = int(rows[int(np.argmin(scores))]["episode"])  # the first of equal scores
+    assert [int(r["best"]) for r in rows] == [1, *(int(x < min(scores[:k + 1])) for k, x in
+                                                   enumerate(scores[1:]))]
     exported, best = _tensors(run / "actor.safetensors"), _tensors(run / "best" / "actor.safetensors")
     assert all(torch.equal(exported[k], best[k]) for k in best)
     last = _tensors(run / "last" / "actor.safetensors")
@@ -75,7 +77,7 @@ def test_run_exports_the_best_actor_and_keeps_the_last(tmp_path: Path) -> None:
     if best_episode != 4:  # the last actor differs from the best one
         assert not all(torch.equal(last[k], best[k]) for k in best)
     n = episodes_to_beat_pid(run)
-    assert n is None or (n in (2, 4) and scores[[2, 4].index(n)] < 1.0)
+    assert n is None or (n in (2, 4) and scores[[0, 2, 4].index(n)] < 1.0)
 
 
 def test_resume_keeps_validation_rows_up_to_the_checkpoint(tmp_path: Path) -> None:

@@ -415,6 +415,9 @@ class Trainer:
         cfg = self.cfg
         if not self.resume:
             self._write_run_files(writers=True)
+            for s, lane in enumerate(self.lanes_state):  # the untrained actor is a candidate too
+                if lane.validator is not None and lane.episodes == 0:
+                    self._validate(lane, EpisodeEnd(s, "init", 0.0, 0))
         bar = self._progress_bar()
         self._t0 = time.perf_counter()
         rows: list[ProgressRow] = []
