@@ -21,9 +21,9 @@ So the PID scores 1 and a score below 1 beats it. Thrust is not in the score; th
 Each validation is a row of ``validation.csv`` in the run folder (:data:`VALIDATION_COLUMNS`);
 each new best score writes ``best/actor.safetensors``. The untrained actor is validated first
 (episode 0, phase ``init``): a residual actor starts as its PID (score 1), so the exported
-controller is the PID itself unless a trained checkpoint beat it on the validation episodes. At the end the run exports the best
-actor as ``actor.onnx`` / ``policy.json`` (what ``uuvrl evaluate`` loads) and the last one in
-``last/``.
+controller is the PID itself unless a trained checkpoint beat it on the validation episodes.
+At the end the run exports the best actor as ``actor.onnx`` / ``policy.json`` (what
+``uuvrl evaluate`` loads) and the last one in ``last/``.
 """
 
 from __future__ import annotations
