@@ -11,6 +11,7 @@ import yaml
 
 import uuvrl  # noqa: F401  (registers the env ids)
 from uuvrl.controllers.pid import PIDController, PIDLoop
+from uuvrl.experiments import stats
 from uuvrl.experiments.benchmark import scores as sc
 from uuvrl.experiments.benchmark.run import run_benchmark
 from uuvrl.experiments.benchmark.suite import load_suite
@@ -142,11 +143,11 @@ Y = np.array([[2.5, 4.0], [2.5, 9.0]])
 
 def test_iqm_is_rliable_and_the_hand_value():
     # 8 values 1..8: drop the lowest and highest 2, mean of 3, 4, 5, 6 = 4.5
-    assert sc.iqm(X) == pytest.approx(4.5)
-    assert sc.iqm(X) == pytest.approx(float(rliable_metrics.aggregate_iqm(X)))
-    m, lo, hi = sc.iqm_interval(X, reps=500)
+    assert stats.iqm(X) == pytest.approx(4.5)
+    assert stats.iqm(X) == pytest.approx(float(rliable_metrics.aggregate_iqm(X)))
+    m, lo, hi = stats.iqm_interval(X, reps=500)
     assert m == pytest.approx(4.5) and lo <= m <= hi
-    assert sc.iqm_interval(X, reps=500) == (m, lo, hi)  # seeded
+    assert stats.iqm_interval(X, reps=500) == (m, lo, hi)  # seeded
 
 
 def test_improvement_probability_is_rliables_on_errors():

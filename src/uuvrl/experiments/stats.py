@@ -1,7 +1,20 @@
-"""Statistics over seeds: t-intervals, block means, convergence speed, reductions, tests.
+"""Statistics over seeds: IQM with bootstrap intervals, t-intervals, block means, convergence
+speed, reductions, tests.
 
+- :func:`iqm`: the interquartile mean, the mean of the middle half of the values (25 % trimmed
+  from each end, ``scipy.stats.trim_mean``; rliable's ``aggregate_iqm``, Agarwal et al. 2021).
+  With 5 seeds it is the mean of the middle 3, so up to one diverged seed at each end does not
+  move it.
+- :func:`iqm_interval`: the IQM of a (runs, scenarios) matrix with a 95 % stratified-bootstrap
+  percentile interval: runs resampled with replacement within each scenario (column),
+  :data:`BOOTSTRAP_REPS` times, seeded (rliable's ``get_interval_estimates``, done in numpy:
+  ``rliable.library`` needs ``arch``, which does not import under pandas 3). One scenario is
+  the plain bootstrap over seeds. :func:`seed_iqm` is the same for one list of per-seed values,
+  returned as an :class:`IQMInterval` that keeps the values.
+- :func:`curve_iqm`: the IQM and its bootstrap interval per episode over several curves.
 - :func:`t_interval`: mean and two-sided Student-t interval of a sample (n seeds, n - 1 degrees
-  of freedom); a single value has no interval (NaN half-width).
+  of freedom); a single value has no interval (NaN half-width). Kept where a mean is set beside
+  a mean the paper reports.
 - :func:`curve_interval`: the same per episode over several curves (n_seeds, T).
 - :func:`block_means`: mean of a per-episode series over consecutive blocks (Table 3: 30
   episodes, Table 4: 20).
@@ -18,11 +31,111 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 FloatArray = NDArray[np.float64]
+
+BOOTSTRAP_REPS = 2000
+"""Bootstrap resamples for the intervals (rliable's default is 50000; 2000 keep the CLI quick)."""
+
+
+def iqm(scores: ArrayLike) -> float:
+    """The interquartile mean of every entry of ``scores`` (rliable's ``aggregate_iqm``)."""
+    from scipy.stats import trim_mean
+
+    return float(trim_mean(np.asarray(scores, dtype=np.float64), 0.25, axis=None))
+
+
+def stratified_resample(x: FloatArray, reps: int, rng: np.random.Generator) -> FloatArray:
+    """``reps`` stratified resamples (reps, runs, scenarios) of ``x`` (runs, scenarios): runs
+    drawn with replacement within each scenario (column)."""
+    n, m = x.shape
+    idx = rng.integers(0, n, size=(reps, n, m))
+    return x[idx, np.arange(m)[None, None, :]]
+
+
+def percentile_interval(values: ArrayLike, level: float = 0.95) -> tuple[float, float]:
+    """The central ``level`` percentile interval of bootstrap statistics ``values``."""
+    a = (1.0 - level) / 2
+    lo, hi = np.quantile(np.asarray(values, dtype=np.float64), [a, 1.0 - a])
+    return float(lo), float(hi)
+
+
+def iqm_interval(scores: ArrayLike, reps: int = BOOTSTRAP_REPS, seed: int = 0,
+                 ) -> tuple[float, float, float]:
+    """(IQM, low, high): the IQM of a (runs, scenarios) matrix and its 95 % stratified-bootstrap
+    percentile interval (module docstring)."""
+    from scipy.stats import trim_mean
+
+    x = np.asarray(scores, dtype=np.float64)
+    if x.ndim == 1:
+        x = x[:, None]
+    boot = stratified_resample(x, reps, np.random.default_rng(seed)).reshape(reps, -1)
+    return (iqm(x), *percentile_interval(trim_mean(boot, 0.25, axis=1)))
+
+
+@dataclass(frozen=True)
+class IQMInterval:
+    """IQM of per-seed ``values`` with its 95 % bootstrap percentile interval [low, high]."""
+
+    iqm: float
+    low: float
+    high: float
+    values: tuple[float, ...]
+    """The finite per-seed values it was computed from, in seed order."""
+
+    @property
+    def n(self) -> int:
+        return len(self.values)
+
+    def fmt(self, digits: int = 3, scale: float = 1.0, unit: str = "") -> str:
+        """``iqm [low, high]`` (``iqm`` alone for one value), e.g. ``0.12 [0.1, 0.4] m``."""
+        if self.n == 0:
+            return "n/a"
+        u = f" {unit}" if unit else ""
+        if self.n == 1:
+            return f"{self.iqm * scale:.{digits}g}{u} (n=1)"
+        return (f"{self.iqm * scale:.{digits}g} [{self.low * scale:.{digits}g}, "
+                f"{self.high * scale:.{digits}g}]{u}")
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"iqm": self.iqm, "low": self.low, "high": self.high, "n": self.n,
+                "values": list(self.values)}
+
+
+def seed_iqm(values: ArrayLike, reps: int = BOOTSTRAP_REPS, seed: int = 0) -> IQMInterval:
+    """:func:`iqm_interval` of the finite entries of per-seed ``values`` (NaN for none; a single
+    value has no interval)."""
+    x = np.asarray(values, dtype=np.float64).ravel()
+    x = x[np.isfinite(x)]
+    kept = tuple(float(v) for v in x)
+    if x.size == 0:
+        return IQMInterval(math.nan, math.nan, math.nan, kept)
+    if x.size == 1:
+        return IQMInterval(kept[0], math.nan, math.nan, kept)
+    return IQMInterval(*iqm_interval(x, reps, seed), kept)
+
+
+def curve_iqm(curves: Sequence[ArrayLike], reps: int = BOOTSTRAP_REPS, seed: int = 0
+              ) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Per-episode IQM, low and high over curves cut to the shortest: three arrays (T,); the
+    interval resamples whole curves (seeds), the same draws for every episode."""
+    from scipy.stats import trim_mean
+
+    if not curves:
+        raise ValueError("curve_iqm needs at least one curve")
+    n_t = min(len(np.asarray(c)) for c in curves)
+    y = np.stack([np.asarray(c, dtype=np.float64)[:n_t] for c in curves])
+    mid = trim_mean(y, 0.25, axis=0)
+    if len(curves) < 2:
+        return mid, np.full(n_t, np.nan), np.full(n_t, np.nan)
+    idx = np.random.default_rng(seed).integers(0, len(curves), size=(reps, len(curves)))
+    boot = trim_mean(y[idx], 0.25, axis=1)  # (reps, T)
+    lo, hi = np.quantile(boot, [0.025, 0.975], axis=0)
+    return mid, lo, hi
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ import numpy as np
 from uuvrl.experiments.benchmark import scores as sc
 from uuvrl.experiments.benchmark.runner import BASELINE, BenchController
 from uuvrl.experiments.benchmark.suite import SuiteEntry
+from uuvrl.experiments.stats import BOOTSTRAP_REPS, iqm_interval
 from uuvrl.io import atomic_write_text
 
 CHANNELS = ("z", "phi", "theta")
@@ -70,7 +71,7 @@ def matrix(results: Results, key: str, scenarios: Sequence[str]) -> np.ndarray:
 
 
 def leaderboard(results: Results, controllers: Sequence[BenchController], entries: Sequence[SuiteEntry],
-                reps: int = sc.BOOTSTRAP_REPS) -> list[dict[str, Any]]:
+                reps: int = BOOTSTRAP_REPS) -> list[dict[str, Any]]:
     """One row per controller and group (``all`` first): the aggregates of the module docstring
     over the scenarios of the group that both it and the PID ran (NaN PID errors left out)."""
     groups = ["all", *sorted({e.scenario.group for e in entries})]
@@ -85,7 +86,7 @@ def leaderboard(results: Results, controllers: Sequence[BenchController], entrie
                 continue
             x = matrix(results, ctrl.key, names)
             y = matrix(results, BASELINE, names)
-            m, lo, hi = sc.iqm_interval(x, reps)
+            m, lo, hi = iqm_interval(x, reps)
             p, plo, phi = sc.improvement_interval(x, y, reps)
             out.append({"controller": ctrl.label, "spec": ctrl.spec, "group": g, "scenarios": len(names),
                         "runs": int(x.shape[0]), "iqm": m, "iqm_low": lo, "iqm_high": hi,

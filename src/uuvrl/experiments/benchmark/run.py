@@ -17,8 +17,9 @@ from uuvrl.experiments.benchmark.runner import (
     read_units,
     run_units,
 )
-from uuvrl.experiments.benchmark.scores import BOOTSTRAP_REPS, require_rliable
+from uuvrl.experiments.benchmark.scores import require_rliable
 from uuvrl.experiments.benchmark.suite import load_suite
+from uuvrl.experiments.stats import BOOTSTRAP_REPS
 
 
 @dataclass(frozen=True)

@@ -20,12 +20,11 @@ Definitions (one each, used by the leaderboard, the figures and the tests):
   and episode seed (the same noise and current draws), averaged over scenarios.
 - **performance profile**: the fraction of runs with normalised error <= tau, for each tau.
 
-The point estimates are rliable's (``rliable.metrics``: ``aggregate_iqm``,
-``probability_of_improvement``); rliable is an optional dependency (the ``stats`` extra) and
-:func:`require_rliable` says how to install it. The stratified bootstrap is done here, in
-numpy, the way ``rliable.library.get_interval_estimates`` does it (percentile intervals over
-runs resampled within each scenario): ``rliable.library`` needs the ``arch`` package, whose
-7.2 release does not import under pandas 3, and the vectorised resampling is also much quicker.
+The IQM, the stratified bootstrap and its percentile intervals are shared with the campaign
+report and live in :mod:`uuvrl.experiments.stats` (``iqm``, ``iqm_interval``, ``BOOTSTRAP_REPS``).
+The probability of improvement is rliable's
+(``rliable.metrics.probability_of_improvement``); rliable is an optional dependency (the
+``stats`` extra) and :func:`require_rliable` says how to install it.
 """
 
 from __future__ import annotations
@@ -37,6 +36,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from uuvrl.experiments.stats import BOOTSTRAP_REPS, percentile_interval, stratified_resample
+
 FloatArray = NDArray[np.float64]
 
 CHANNEL_WEIGHTS: dict[str, float] = {"z": 1.5, "phi": 5.0, "theta": 5.0}
@@ -45,8 +46,6 @@ FAIL_SCORE = 10.0
 """Normalised error of a run that failed (ended early, no window) and the cap of every other."""
 ERROR_FLOOR = 1e-6
 """Smallest PID error divided by (a PID that tracks exactly would otherwise divide by zero)."""
-BOOTSTRAP_REPS = 2000
-"""Bootstrap resamples for the intervals (rliable's default is 50000; 2000 keep the CLI quick)."""
 
 
 def require_rliable() -> Any:
@@ -72,11 +71,6 @@ def normalise(errors: ArrayLike, pid_error: float) -> FloatArray:
     return np.where(np.isfinite(e), np.minimum(e, FAIL_SCORE), FAIL_SCORE)
 
 
-def iqm(scores: ArrayLike) -> float:
-    """The interquartile mean of every entry of ``scores`` (rliable's ``aggregate_iqm``)."""
-    return float(require_rliable().aggregate_iqm(np.asarray(scores, dtype=np.float64)))
-
-
 def improvement_probability(scores: ArrayLike, baseline: ArrayLike) -> float:
     """P(a run of ``scores`` has a lower error than one of ``baseline``), ties half, averaged over
     scenarios (matrices (runs, scenarios); run counts may differ): rliable's
@@ -92,31 +86,6 @@ def _pairwise_lower(x: FloatArray, y: FloatArray) -> FloatArray:
     return np.asarray(np.mean(per_task, axis=1))
 
 
-def _resample(x: FloatArray, reps: int, rng: np.random.Generator) -> FloatArray:
-    """``reps`` stratified resamples (reps, runs, scenarios): runs drawn with replacement within
-    each scenario (column)."""
-    n, m = x.shape
-    idx = rng.integers(0, n, size=(reps, n, m))
-    return x[idx, np.arange(m)[None, None, :]]
-
-
-def _percentile(values: FloatArray, level: float = 0.95) -> tuple[float, float]:
-    a = (1.0 - level) / 2
-    lo, hi = np.quantile(values, [a, 1.0 - a])
-    return float(lo), float(hi)
-
-
-def iqm_interval(scores: ArrayLike, reps: int = BOOTSTRAP_REPS, seed: int = 0,
-                 ) -> tuple[float, float, float]:
-    """(IQM, low, high): the IQM of a (runs, scenarios) matrix and its 95 % stratified-bootstrap
-    percentile interval (rliable's method: runs resampled within each scenario)."""
-    from scipy.stats import trim_mean
-
-    x = np.asarray(scores, dtype=np.float64)
-    boot = _resample(x, reps, np.random.default_rng(seed)).reshape(reps, -1)
-    return (iqm(x), *_percentile(trim_mean(boot, 0.25, axis=1)))
-
-
 def improvement_interval(scores: ArrayLike, baseline: ArrayLike, reps: int = BOOTSTRAP_REPS,
                          seed: int = 0) -> tuple[float, float, float]:
     """(P, low, high): :func:`improvement_probability` and its 95 % stratified-bootstrap interval
@@ -126,8 +95,8 @@ def improvement_interval(scores: ArrayLike, baseline: ArrayLike, reps: int = BOO
     chunks = []
     for start in range(0, reps, 200):  # bounded memory: (200, n, k, m) at a time
         r = min(200, reps - start)
-        chunks.append(_pairwise_lower(_resample(x, r, rng), _resample(y, r, rng)))
-    return (improvement_probability(x, y), *_percentile(np.concatenate(chunks)))
+        chunks.append(_pairwise_lower(stratified_resample(x, r, rng), stratified_resample(y, r, rng)))
+    return (improvement_probability(x, y), *percentile_interval(np.concatenate(chunks)))
 
 
 def success_rate(scores: ArrayLike, baseline: ArrayLike) -> float:
