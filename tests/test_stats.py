@@ -1,5 +1,6 @@
-"""Statistics against hand-computed values: t-intervals, block means, smoothing, convergence speed
-on synthetic curves with a known answer, reductions, Welch's test."""
+"""Statistics against hand-computed values: IQM and its stratified bootstrap, t-intervals, block
+means, smoothing, convergence speed on synthetic curves with a known answer, reductions, Welch's
+test."""
 
 from __future__ import annotations
 
@@ -12,8 +13,13 @@ from uuvrl.experiments.stats import (
     block_means,
     convergence_episode,
     curve_interval,
+    curve_iqm,
+    iqm,
+    iqm_interval,
     reduction,
+    seed_iqm,
     smooth,
+    stratified_resample,
     t_interval,
     welch_test,
 )
@@ -123,3 +129,54 @@ def test_reduction_and_welch() -> None:
     assert math.isnan(welch_test([1.0], a))
     # hand value: means 3 and 5, variances 2.5 and 2.5, n = 5: t = -2, df = 8, p = 0.0805
     assert welch_test(a, [3.0, 4.0, 5.0, 6.0, 7.0]) == pytest.approx(0.08051623795726, rel=1e-6)
+
+
+def test_iqm_of_five_bimodal_seeds_is_the_mean_of_the_middle_three() -> None:
+    seeds = [4.6, 0.14, 8.3, 0.20, 0.19]  # 3 good seeds, 2 diverged
+    # sorted 0.14, 0.19, 0.20, 4.6, 8.3: one value cut from each end, mean of 0.19, 0.20, 4.6
+    assert iqm(seeds) == pytest.approx((0.19 + 0.20 + 4.6) / 3)
+    assert iqm(np.arange(1.0, 9.0)) == pytest.approx(4.5)  # 8 values: mean of 3, 4, 5, 6
+    assert iqm([0.5, 0.1, 0.3, 0.2]) == pytest.approx(0.25)  # 4 values: mean of 0.2, 0.3
+    rliable_metrics = pytest.importorskip("rliable.metrics")
+    x = np.array([[1.0, 5.0], [2.0, 6.0], [3.0, 9.0], [4.0, 30.0], [0.5, 7.0]])
+    assert iqm(x) == pytest.approx(float(rliable_metrics.aggregate_iqm(x)))
+
+
+def test_seed_iqm_keeps_the_values_and_brackets_the_iqm() -> None:
+    seeds = [4.6, 0.14, 8.3, 0.20, 0.19]
+    iv = seed_iqm(seeds)
+    assert iv.values == tuple(seeds) and iv.n == 5
+    assert iv.iqm == pytest.approx(1.6633333, rel=1e-6)
+    assert 0.14 <= iv.low <= iv.iqm <= iv.high <= 8.3
+    assert seed_iqm(seeds) == iv  # seeded: the same interval each time
+    assert iv.to_dict()["values"] == seeds
+    # two values 0 and 1: resampled means are 0, 0.5, 1 with probability 1/4, 1/2, 1/4, so the
+    # 2.5 % and 97.5 % percentiles are 0 and 1
+    two = seed_iqm([0.0, 1.0])
+    assert (two.iqm, two.low, two.high) == (0.5, 0.0, 1.0)
+    assert seed_iqm([2.0, 2.0, 2.0]).fmt() == "2 [2, 2]"
+    one = seed_iqm([1.0, math.nan])
+    assert one.n == 1 and one.fmt(unit="m") == "1 m (n=1)" and math.isnan(one.low)
+    assert seed_iqm([]).fmt() == "n/a"
+
+
+def test_stratified_bootstrap_resamples_within_each_scenario() -> None:
+    x = np.array([[1.0, 10.0], [2.0, 20.0], [3.0, 30.0]])
+    boot = stratified_resample(x, 50, np.random.default_rng(0))
+    assert boot.shape == (50, 3, 2)
+    assert set(np.unique(boot[:, :, 0])) <= {1.0, 2.0, 3.0}
+    assert set(np.unique(boot[:, :, 1])) <= {10.0, 20.0, 30.0}
+    m, lo, hi = iqm_interval(x, reps=500)
+    assert m == pytest.approx(iqm(x)) and lo <= m <= hi
+    assert iqm_interval(np.ones((4, 3))) == (1.0, 1.0, 1.0)
+
+
+def test_curve_iqm_is_the_iqm_per_episode() -> None:
+    curves = [np.array([1.0, 10.0, 0.0]), np.array([2.0, 20.0, 0.0]), np.array([3.0, 30.0, 0.0]),
+              np.array([100.0, 40.0, 0.0, 5.0])]  # cut to the shortest
+    mid, lo, hi = curve_iqm(curves, reps=300)
+    np.testing.assert_allclose(mid, [2.5, 25.0, 0.0])
+    assert np.all(lo <= mid) and np.all(mid <= hi) and lo[2] == hi[2] == 0.0
+    m1, l1, _ = curve_iqm([curves[0]])
+    np.testing.assert_allclose(m1, curves[0])
+    assert np.isnan(l1).all()

@@ -5,6 +5,9 @@
   controller's thrusts. Task 2 (reference z): depth against the moving reference, the tracking
   error, then each controller's thrusts. Each record's ``label`` names its curves (PID, IL-TD3).
 - :func:`plot_pid_terms`: the P, I and D terms of each PID loop over an episode.
+- :func:`plot_training`: training reward (and BC loss) per episode over seeds.
+- :func:`plot_seed_values`: one value per seed (e.g. a tracking error) per scenario and label,
+  every seed a dot beside the IQM with its bootstrap interval.
 
 Every function returns the :class:`matplotlib.figure.Figure` and writes it when given a path.
 """
@@ -146,16 +149,22 @@ def read_progress(path: str | Path) -> dict[str, np.ndarray]:
 
 def plot_training(
     curves: Mapping[str, Sequence[Mapping[str, np.ndarray]]], path: str | Path | None = None,
-    title: str = "", smooth: int = 1,
+    title: str = "", smooth: int = 1, aggregate: str = "mean",
 ) -> Figure:
-    """Mean per-step training reward (and BC loss where logged) per episode, one line per label;
-    with several runs (seeds) per label the line is their mean and the band a 95 % t-interval.
-    ``smooth``: each run's reward is first a trailing mean over that many episodes. A few
-    diverging episodes would flatten every curve: the reward axis then spans the mean curves
-    (from their 2nd percentile up) and says it is clipped."""
+    """Per-step training reward (and BC loss where logged) per episode, one line per label;
+    with several runs (seeds) per label, ``aggregate="mean"``: the line is their mean and the
+    band a 95 % t-interval; ``"iqm"``: the line is their IQM, the band its 95 % bootstrap
+    interval, and each run's reward a thin line. ``smooth``: each run's reward is first a
+    trailing mean over that many episodes. A few diverging episodes would flatten every curve:
+    the reward axis then spans the central curves (from their 2nd percentile up) and says it is
+    clipped."""
     from scipy import stats
 
+    from uuvrl.experiments.stats import curve_iqm
     from uuvrl.experiments.stats import smooth as trailing_mean
+
+    if aggregate not in ("mean", "iqm"):
+        raise ValueError(f"aggregate must be 'mean' or 'iqm', got {aggregate!r}")
 
     has_bc = any(np.isfinite(r.get("bc_loss", np.array([np.nan]))).any() for rs in curves.values()
                  for r in rs)
@@ -176,17 +185,22 @@ def plot_training(
             y, ep = y[:, logged], np.arange(1, n + 1)[logged]
             if key == "mean_step_reward" and smooth > 1:
                 y = np.stack([trailing_mean(row, smooth) for row in y])
-            mean = np.nanmean(y, axis=0)
+            use_iqm = aggregate == "iqm" and len(series) > 1 and bool(np.isfinite(y).all())
+            mean, lo, hi = curve_iqm(list(y)) if use_iqm else (np.nanmean(y, axis=0),) * 3
             (line,) = ax.plot(ep, mean, style, lw=1.5, label=f"{label} (n={len(series)})")
-            lo, hi = mean, mean
-            if len(series) > 1:
+            if use_iqm:
+                for row in y:
+                    ax.plot(ep, row, "-", color=line.get_color(), lw=0.4, alpha=0.45)
+            elif len(series) > 1:
                 sem = np.nanstd(y, axis=0, ddof=1) / np.sqrt(len(series))
                 half = stats.t.ppf(0.975, len(series) - 1) * sem
-                ax.fill_between(ep, mean - half, mean + half, color=line.get_color(), alpha=0.2)
                 lo, hi = mean - half, mean + half
+            if len(series) > 1:
+                ax.fill_between(ep, lo, hi, color=line.get_color(), alpha=0.2)
             if key == "mean_step_reward":
                 means.append(mean)
-                extent = [min(extent[0], float(np.nanmin(lo))), max(extent[1], float(np.nanmax(hi)))]
+                drawn = y if use_iqm else np.stack([lo, hi])  # the seeds' lines are drawn too
+                extent = [min(extent[0], float(np.nanmin(drawn))), max(extent[1], float(np.nanmax(drawn)))]
     clipped = False
     if means:
         m = np.concatenate(means)
@@ -198,7 +212,9 @@ def plot_training(
     several = any(len(r) > 1 for r in curves.values())
     what = f"trailing mean over {smooth} episodes" if smooth > 1 else "per episode"
     axes[0].set_ylabel("mean reward per step")
-    axes[0].set_title(f"training reward, {what}" + (" (mean, 95 % interval over seeds)" if several else "")
+    central = ("IQM over seeds, 95 % bootstrap interval; each seed a thin line" if aggregate == "iqm"
+               else "mean, 95 % interval over seeds")
+    axes[0].set_title(f"training reward, {what}" + (f" ({central})" if several else "")
                       + ("; y axis clipped to the mean curves" if clipped else ""), fontsize=10)
     if has_bc:
         axes[1].set_ylabel("BC loss (regression term)")
@@ -208,6 +224,60 @@ def plot_training(
         ax.set_xlabel("episode")
         ax.grid(alpha=0.3)
         ax.legend(loc="best", fontsize=8)
+    if title:
+        fig.suptitle(title)
+    return _finish(fig, path)
+
+
+def plot_seed_values(
+    panels: Mapping[str, Mapping[str, Mapping[str, Sequence[float]]]],
+    reference: Mapping[str, Mapping[str, float]], path: str | Path | None = None, title: str = "",
+    threshold: Mapping[str, float] | None = None, reference_label: str = "PID",
+) -> Figure:
+    """One panel per key of ``panels`` (e.g. a channel with its unit): ``panels[p][scenario][label]``
+    holds one value per seed. Each seed is a dot; beside the dots, the IQM (a bar) with its 95 %
+    bootstrap interval; ``reference[p][scenario]`` (the PID's value) a dashed line over the
+    scenario; ``threshold[p]`` (e.g. the divergence limit) a red dotted line. Log y axis where
+    every value is positive."""
+    from uuvrl.experiments.stats import seed_iqm
+
+    fig = Figure(figsize=(9, 3.2 * len(panels)))
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(len(panels), 1, squeeze=False)[:, 0]
+    for ax, (name, by_scenario) in zip(axes, panels.items()):
+        scenarios = list(by_scenario)
+        labels = list(dict.fromkeys(lab for sc in scenarios for lab in by_scenario[sc]))
+        width = 0.8 / max(1, len(labels))
+        positive = True
+        for k, lab in enumerate(labels):
+            for i, sc in enumerate(scenarios):
+                vals = np.asarray(by_scenario[sc].get(lab, []), dtype=float)
+                vals = vals[np.isfinite(vals)]
+                if vals.size == 0:
+                    continue
+                positive = positive and bool(np.all(vals > 0))
+                x = i + (k - (len(labels) - 1) / 2) * width
+                iv = seed_iqm(vals)
+                yerr = None if vals.size < 2 else [[iv.iqm - iv.low], [iv.high - iv.iqm]]
+                ax.bar(x, iv.iqm, width * 0.9, color=f"C{k}", alpha=0.35, yerr=yerr, capsize=3,
+                       label=f"{lab} (IQM, 95 % CI)" if i == 0 else None)
+                ax.plot(np.full(vals.size, x), vals, "o", color=f"C{k}", ms=4, mec="k", mew=0.4,
+                        label=f"{lab}: each seed" if i == 0 else None)
+        for i, sc in enumerate(scenarios):
+            ref = reference.get(name, {}).get(sc)
+            if ref is not None and np.isfinite(ref):
+                ax.hlines(ref, i - 0.45, i + 0.45, colors="k", linestyles="--", lw=1.0,
+                          label=reference_label if i == 0 else None)
+                positive = positive and ref > 0
+        if threshold and name in threshold:
+            ax.axhline(threshold[name], color="r", ls=":", lw=1.0,
+                       label=f"diverged above {threshold[name]:g}")
+        if positive:
+            ax.set_yscale("log")
+        ax.set_xticks(range(len(scenarios)), scenarios)
+        ax.set_ylabel(name)
+        ax.grid(alpha=0.3, axis="y")
+        ax.legend(loc="best", fontsize=7, ncol=2)
     if title:
         fig.suptitle(title)
     return _finish(fig, path)

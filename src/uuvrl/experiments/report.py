@@ -3,10 +3,15 @@
 - :func:`render_sweep_report`: any sweep folder -> ``results.csv`` (re-collected from the run
   folders), ``training.png`` and a ``REPORT.md`` with the grid's metrics grouped over seeds.
 - :func:`render_campaign_report`: a ``uuvrl reproduce`` folder -> the paper's figures
-  (training reward with 95 % bands and BC loss, responses PID vs IL-TD3 normal / current /
-  fault with thruster outputs, depth tracking vs reference), the Table 3 / 4 analogues,
-  tracking error with the reduction vs PID, thruster usage, settling and overshoot,
-  convergence speed, and each claim of the paper beside the measured value and a verdict.
+  (training reward, each seed a line, IQM with a bootstrap band, and BC loss; every seed's
+  tracking error as a dot; responses PID vs IL-TD3 normal / current / fault with thruster
+  outputs, depth tracking vs reference), the Table 3 / 4 analogues, tracking error with the
+  change vs PID, thruster usage, settling and overshoot, convergence speed, the seeds that
+  diverged, and each claim of the paper beside the measured value and a verdict.
+
+Aggregates over seeds are IQMs with 95 % stratified-bootstrap intervals
+(:mod:`uuvrl.experiments.stats`), each cell followed by every seed's value; only the claims,
+set beside the paper's own means, are means with Student-t intervals.
 
 Every number comes from files in the folder (``runs/*/result.json``, ``progress.csv``,
 ``eval/*/metrics.json`` and ``timeseries.csv``), so ``uuvrl report DIR`` re-renders it all.
@@ -21,29 +26,39 @@ import json
 import math
 import shutil
 import warnings
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from uuvrl.experiments.campaign_file import (
-    CAMPAIGN_FILE,
-    TASK_SCENARIOS,
-    algorithm_label,
-    report_order,
-    settings_of,
+from uuvrl.experiments.campaign_file import CAMPAIGN_FILE, settings_of
+from uuvrl.experiments.campaign_tables import (
+    DIVERGED_M,
+    UNITS,
+    CampaignData,
+    _algos,
+    _attitude,
+    _channels,
+    _fmt_s,
+    _label,
+    _mae,
+    _overshoot,
+    _scenarios_of,
+    _usage,
+    convergence_table,
+    divergence_table,
+    error_table,
+    load_campaign,
+    read_progress_csv,
+    reward_blocks_table,
+    settling_from_series,
+    settling_table,
+    usage_table,
 )
-from uuvrl.experiments.metrics import CLAIM_BANDS, channel_settling_time
-from uuvrl.experiments.stats import (
-    Interval,
-    block_means,
-    convergence_episode,
-    reduction,
-    smooth,
-    t_interval,
-)
+from uuvrl.experiments.metrics import CLAIM_BANDS
+from uuvrl.experiments.stats import Interval, reduction, smooth, t_interval
 from uuvrl.experiments.sweep import (
     RESULT_FILE,
     RUNS_DIR,
@@ -63,7 +78,6 @@ NO_OVERSHOOT_M = 0.05
 """An overshoot below this (m) counts as "no overshoot"."""
 TRACKING_M = 0.2
 """A mean depth error (10-60 s) below this (m) counts as reaching the target depth."""
-UNITS = {"z": "m", "phi": "rad", "theta": "rad"}
 
 
 # ---- records back from CSV ------------------------------------------------------------------
@@ -71,12 +85,6 @@ def record_from_timeseries(path: str | Path, label: str = "") -> EpisodeRecord:
     """An :class:`EpisodeRecord` rebuilt from a ``timeseries.csv`` or ``timeseries.csv.gz``
     (:func:`~uuvrl.experiments.timeseries.read_timeseries`, the format's owner)."""
     return read_timeseries(path, label)
-
-
-def read_progress_csv(path: Path) -> dict[str, np.ndarray]:
-    from uuvrl.experiments.plotting import read_progress
-
-    return read_progress(path)
 
 
 # ---- generic sweep report -------------------------------------------------------------------
@@ -158,235 +166,13 @@ def render_sweep_report(out_dir: str | Path) -> Path:
     return path
 
 
-# ---- campaign data ---------------------------------------------------------------------------
-@dataclass(frozen=True)
-class CampaignData:
-    """A campaign folder's results: ``train[task][algo]`` = results sorted by seed, ``pid[task]``."""
-
-    out: Path
-    train: Mapping[str, Mapping[str, Sequence[Mapping[str, Any]]]]
-    pid: Mapping[str, Mapping[str, Any]]
-    failed: Sequence[Mapping[str, Any]]
-    _progress: dict[str, dict[str, np.ndarray]] = field(default_factory=dict, repr=False, compare=False)
-
-    def progress(self, res: Mapping[str, Any]) -> dict[str, np.ndarray]:
-        """The run's ``progress.csv`` as columns, read once per report (the tables, figures and
-        claims all ask for it)."""
-        rid = res["run_id"]
-        if rid not in self._progress:
-            self._progress[rid] = read_progress_csv(self.out / RUNS_DIR / rid / "progress.csv")
-        return self._progress[rid]
-
-    def timeseries(self, res: Mapping[str, Any], scenario: str) -> Path:
-        """The run's ``timeseries.csv`` on ``scenario`` (or ``.csv.gz``, as in an export)."""
-        path = self.out / RUNS_DIR / res["run_id"] / "eval" / scenario / "timeseries.csv"
-        gz = path.with_name(path.name + ".gz")
-        return gz if not path.exists() and gz.exists() else path
-
-    def metric(self, task: str, algo: str, scenario: str, get: Callable[[Mapping[str, Any]], float]
-               ) -> list[float]:
-        """``get(mean metrics)`` of each seed of (task, algo) on ``scenario``."""
-        return [_num(get(r["scenarios"][scenario])) for r in self.train.get(task, {}).get(algo, [])
-                if scenario in r.get("scenarios", {})]
-
-    def pid_metric(self, task: str, scenario: str, get: Callable[[Mapping[str, Any]], float]) -> float:
-        r = self.pid.get(task)
-        if r is None or scenario not in r.get("scenarios", {}):
-            return math.nan
-        return _num(get(r["scenarios"][scenario]))
-
-
-def _num(v: Any) -> float:
-    return math.nan if v is None else float(v)
-
-
-def load_campaign(out_dir: str | Path) -> CampaignData:
-    out = Path(out_dir)
-    train: dict[str, dict[str, list[dict[str, Any]]]] = {}
-    pid: dict[str, dict[str, Any]] = {}
-    failed = []
-    for r in collect_results(out):
-        if r.get("status") != "ok":
-            failed.append(r)
-            continue
-        params = r.get("params", {})
-        if r.get("kind") == "train":
-            algo = params.get("algorithm") or r["config"]["algo"]["name"]
-            train.setdefault(r["task"], {}).setdefault(algo, []).append(r)
-        elif params.get("controller") == "pid":
-            pid[r["task"]] = r
-    for by_algo in train.values():
-        for rs in by_algo.values():
-            rs.sort(key=lambda r: r["params"].get("seed", 0))
-    return CampaignData(out, train, pid, failed)
-
-
-def _mae(ch: str) -> Callable[[Mapping[str, Any]], float]:
-    return lambda m: m["channels"][ch]["mae_window"]
-
-
-def _attitude(m: Mapping[str, Any]) -> float:
-    return (m["channels"]["phi"]["mae_window"] + m["channels"]["theta"]["mae_window"]) / 2
-
-
-def _overshoot(ch: str) -> Callable[[Mapping[str, Any]], float]:
-    return lambda m: m["channels"][ch]["overshoot"]
-
-
-def _usage(m: Mapping[str, Any]) -> float:
-    return m["thruster_usage_n"]
-
-
-def _scenarios_of(data: CampaignData, task: str) -> list[str]:
-    return list(TASK_SCENARIOS[task])
-
-
-def _algos(data: CampaignData, task: str) -> list[str]:
-    return report_order(list(data.train.get(task, {})))
-
-
-def _label(algo: str) -> str:
-    return algorithm_label(algo)
-
-
-def settling_from_series(path: Path, channel: str, band: float) -> float | None:
-    """Settling time (s) of ``channel`` in a stored episode with ``band`` (m or rad), by
-    :func:`uuvrl.experiments.metrics.channel_settling_time`."""
-    return channel_settling_time(record_from_timeseries(path), channel, band)
-
-
-# ---- tables ----------------------------------------------------------------------------------
-def reward_blocks_table(data: CampaignData, task: str, block: int) -> tuple[list[str], list[dict[str, Any]]]:
-    """Table 3 / 4 analogue: mean reward per step over blocks of ``block`` episodes, per
-    algorithm, mean over seeds with a 95 % interval."""
-    algos = _algos(data, task)
-    per: dict[str, np.ndarray] = {}
-    for a in algos:
-        curves = [block_means(data.progress(r)["mean_step_reward"], block) for r in data.train[task][a]]
-        n = min(len(c) for c in curves)
-        per[a] = np.stack([c[:n] for c in curves])
-    n_blocks = min((v.shape[1] for v in per.values()), default=0)
-    lines = [f"| episodes | {' | '.join(_label(a) for a in algos)} |", "|---" * (len(algos) + 1) + "|"]
-    raw = []
-    for b in range(n_blocks):
-        cells = []
-        for a in algos:
-            iv = t_interval(per[a][:, b])
-            cells.append(iv.fmt(4))
-            raw.append({"task": task, "algorithm": a, "episodes": [b * block + 1, (b + 1) * block],
-                        **iv.to_dict()})
-        lines.append(f"| {b * block + 1}-{(b + 1) * block} | {' | '.join(cells)} |")
-    return lines, raw
-
-
-def error_table(data: CampaignData, task: str) -> tuple[list[str], list[dict[str, Any]]]:
-    """Tracking error (window MAE) per scenario and channel: PID, each algorithm (mean ± 95 %
-    over seeds) and its reduction vs PID (per-seed reductions, mean ± 95 %)."""
-    algos = _algos(data, task)
-    lines = ["| scenario | channel | PID | " + " | ".join(f"{_label(a)} | change vs PID" for a in algos)
-             + " |",
-             "|---" * (3 + 2 * len(algos)) + "|"]
-    raw = []
-    for sc in _scenarios_of(data, task):
-        chans = _channels(data, task, sc)
-        for ch in chans:
-            pid = data.pid_metric(task, sc, _mae(ch))
-            cells = [f"{pid:.4g} {UNITS[ch]}"]
-            for a in algos:
-                vals = data.metric(task, a, sc, _mae(ch))
-                iv, red = t_interval(vals), t_interval([reduction(v, pid) for v in vals])
-                cells += [iv.fmt(3, unit=UNITS[ch]), _pct(red)]
-                raw.append({"task": task, "scenario": sc, "channel": ch, "algorithm": a, "pid": pid,
-                            "values": vals, "mae": iv.to_dict(), "reduction": red.to_dict()})
-            lines.append(f"| {sc} | {ch} | {' | '.join(cells)} |")
-    return lines, raw
-
-
-def _channels(data: CampaignData, task: str, scenario: str) -> list[str]:
-    r = data.pid.get(task) or next(iter(next(iter(data.train[task].values()))), None)
-    if r is None or scenario not in r.get("scenarios", {}):
-        return []
-    return list(r["scenarios"][scenario]["channels"])
-
-
 def _pct(iv: Interval) -> str:
+    """A per-seed reduction's mean ± t as a change in error (for the claims)."""
     if math.isnan(iv.mean):
         return "n/a"
     if iv.n < 2:
         return f"{-iv.mean:+.0%}"
     return f"{-iv.mean:+.0%} ± {iv.half_width:.0%}"
-
-
-def usage_table(data: CampaignData, task: str) -> tuple[list[str], list[dict[str, Any]]]:
-    """Mean sum |F| per scenario (N): PID, each algorithm, and the algorithm / PID ratio."""
-    algos = _algos(data, task)
-    lines = ["| scenario | PID [N] | " + " | ".join(f"{_label(a)} [N] | vs PID" for a in algos) + " |",
-             "|---" * (2 + 2 * len(algos)) + "|"]
-    raw = []
-    for sc in _scenarios_of(data, task):
-        pid = data.pid_metric(task, sc, _usage)
-        cells = [f"{pid:.1f}"]
-        for a in algos:
-            vals = data.metric(task, a, sc, _usage)
-            iv, ratio = t_interval(vals), t_interval([v / pid - 1 for v in vals])
-            cells += [iv.fmt(3), _pct(Interval(-ratio.mean, -ratio.high, -ratio.low, ratio.n))]
-            raw.append({"task": task, "scenario": sc, "algorithm": a, "pid": pid, "values": vals,
-                        "usage": iv.to_dict(), "extra_vs_pid": ratio.to_dict()})
-        lines.append(f"| {sc} | {' | '.join(cells)} |")
-    return lines, raw
-
-
-def settling_table(data: CampaignData, task: str) -> tuple[list[str], list[dict[str, Any]]]:
-    """Settling time (bands :data:`uuvrl.experiments.metrics.CLAIM_BANDS`) and overshoot per
-    scenario and channel."""
-    algos = _algos(data, task)
-    lines = ["| scenario | channel | PID settling / overshoot | "
-             + " | ".join(f"{_label(a)} settling (settled/seeds) / overshoot" for a in algos) + " |",
-             "|---" * (3 + len(algos)) + "|"]
-    raw = []
-    for sc in _scenarios_of(data, task):
-        for ch in _channels(data, task, sc):
-            band = CLAIM_BANDS[ch]
-            pid_r = data.pid.get(task)
-            pid_ts = settling_from_series(data.timeseries(pid_r, sc), ch, band) if pid_r else None
-            pid_os = data.pid_metric(task, sc, _overshoot(ch))
-            cells = [f"{_fmt_s(pid_ts)} / {pid_os:.3g} {UNITS[ch]}"]
-            for a in algos:
-                rs = data.train[task][a]
-                ts = [settling_from_series(data.timeseries(r, sc), ch, band) for r in rs]
-                got = [t for t in ts if t is not None]
-                os_ = t_interval(data.metric(task, a, sc, _overshoot(ch)))
-                cells.append(f"{t_interval(got).fmt(3, unit='s') if got else 'never'} ({len(got)}/{len(ts)}) "
-                             f"/ {os_.fmt(3, unit=UNITS[ch])}")
-                raw.append({"task": task, "scenario": sc, "channel": ch, "algorithm": a, "band": band,
-                            "settling_s": ts, "pid_settling_s": pid_ts, "overshoot": os_.to_dict(),
-                            "pid_overshoot": pid_os})
-            lines.append(f"| {sc} | {ch} | {' | '.join(cells)} |")
-    return lines, raw
-
-
-def _fmt_s(v: float | None) -> str:
-    return "never" if v is None else f"{v:.1f} s"
-
-
-def convergence_table(data: CampaignData, task: str, window: int, fraction: float = 0.9
-                      ) -> tuple[list[str], dict[str, Any]]:
-    """Episodes until the smoothed reward reaches ``fraction`` of the way to its final level,
-    per algorithm (mean ± 95 % over seeds), and the IL-TD3 : TD3 : DDPG ratio of the means."""
-    algos = _algos(data, task)
-    eps: dict[str, list[float]] = {}
-    for a in algos:
-        eps[a] = [_num(convergence_episode(data.progress(r)["mean_step_reward"], fraction, window))
-                  for r in data.train[task][a]]
-    ivs = {a: t_interval(v) for a, v in eps.items()}
-    ref = ivs.get("il-td3")
-    ratio = " : ".join(f"{ivs[a].mean / ref.mean:.2f}" for a in algos) if ref and ref.mean > 0 else "n/a"
-    lines = ["| algorithm | episodes to 90 % (mean ± 95 %) | per seed |", "|---|---|---|"]
-    lines += [f"| {_label(a)} | {ivs[a].fmt(3)} | {', '.join(f'{e:.0f}' for e in eps[a])} |" for a in algos]
-    lines += ["", f"Ratio {' : '.join(_label(a) for a in algos)} = {ratio} (smoothing window {window} "
-              f"episodes; a larger number is slower)."]
-    return lines, {"task": task, "window": window, "fraction": fraction, "episodes": eps,
-                   "intervals": {a: iv.to_dict() for a, iv in ivs.items()}}
 
 
 # ---- claims ----------------------------------------------------------------------------------
@@ -530,7 +316,7 @@ def paper_claims(data: CampaignData, window: int) -> list[Claim]:
         if il not in algos or len(algos) < 2:
             continue
         _, conv = convergence_table(data, task, window)
-        m = {a: conv["intervals"][a]["mean"] for a in algos}
+        m = {a: t_interval(conv["episodes"][a]).mean for a in algos}  # means, as the paper's
         ratios = {a: m[a] / m[il] for a in algos if a != il and m[il] > 0}
         text = ", ".join(f"{_label(a)} / IL-TD3 = {r:.2f}" for a, r in ratios.items())
         worst = min(ratios.values(), default=math.nan)
@@ -577,6 +363,25 @@ def _response_figures(data: CampaignData, task: str) -> list[str]:
     return names
 
 
+def _seed_error_figure(data: CampaignData, task: str) -> str:
+    """``errors_TASK.png``: every seed's tracking error per scenario and channel (dots), the IQM
+    with its interval, the PID's error and the divergence limit (depth)."""
+    from uuvrl.experiments.plotting import plot_seed_values
+
+    panels: dict[str, dict[str, dict[str, list[float]]]] = {}
+    refs: dict[str, dict[str, float]] = {}
+    for sc in _scenarios_of(data, task):
+        for ch in _channels(data, task, sc):
+            name = f"{ch} error [{UNITS[ch]}]"
+            panels.setdefault(name, {})[sc] = {_label(a): data.metric(task, a, sc, _mae(ch))
+                                               for a in _algos(data, task)}
+            refs.setdefault(name, {})[sc] = data.pid_metric(task, sc, _mae(ch))
+    fname = f"errors_{task}.png"
+    plot_seed_values(panels, refs, data.out / fname, f"{task}: tracking error per seed (window MAE)",
+                     threshold={f"z error [{UNITS['z']}]": DIVERGED_M})
+    return fname
+
+
 def render_campaign_report(out_dir: str | Path) -> Path:
     """Figures, tables, ``claims.json``, ``tables.json`` and ``REPORT.md`` of a reproduce folder."""
     from uuvrl.experiments.plotting import plot_training
@@ -618,12 +423,25 @@ def render_campaign_report(out_dir: str | Path) -> Path:
             c, why=f"{c.why}; quick run: barely trained" if c.why else "quick run: barely trained")
             for c in claims]
     lines += ["## The paper's claims", "",
+              "Means with Student-t 95 % intervals over seeds, as the paper reports means; every "
+              "other table gives IQMs with bootstrap intervals and each seed's value.", "",
               "| claim | paper | measured (mean ± 95 % over seeds) | verdict | rule | where it differs |",
               "|---|---|---|---|---|---|"]
     lines += [f"| {c.claim} | {c.paper} | {c.measured} | **{c.verdict}** | {c.reason} | {c.why} |"
               for c in claims]
     lines.append("")
     tables: dict[str, Any] = {}
+    diverged: dict[str, Any] = {}
+    d_lines: list[str] = []
+    for task in settings.tasks:
+        if task in data.train:
+            t_lines, diverged[task] = divergence_table(data, task)
+            d_lines += [f"**{task}**", "", *t_lines, ""]
+    if d_lines:
+        lines += [f"## Diverged seeds (depth error > {DIVERGED_M} m on a scenario)", "",
+                  "Seeds whose mean depth error over the scenario's window exceeds "
+                  f"{DIVERGED_M} m, per algorithm, and each algorithm's depth error relative to the "
+                  "PID's over all of the task's scenarios and seeds.", "", *d_lines]
     for task in settings.tasks:
         if task not in data.train:
             continue
@@ -634,19 +452,24 @@ def render_campaign_report(out_dir: str | Path) -> Path:
         fig = f"training_{task}.png"
         with warnings.catch_warnings():  # BC loss is NaN after the imitation phase
             warnings.simplefilter("ignore", RuntimeWarning)
-            plot_training(curves, out / fig,
-                          f"{task}: training (mean over {settings.seeds} seeds, 95 % band)", smooth=window)
+            plot_training(curves, out / fig, f"{task}: training ({settings.seeds} seeds, IQM and "
+                          "95 % bootstrap band)", smooth=window, aggregate="iqm")
         lines += [f"## {task}", "", f"![training {task}]({fig})", "",
                   f"Top: mean reward per step of each training episode, trailing mean over {window} "
-                  "episodes (Fig. 6 / 16 analogue); bottom: "
+                  "episodes, each seed a thin line, the IQM over seeds with its 95 % bootstrap band "
+                  "(Fig. 6 / 16 analogue); bottom: "
                   "the IL-TD3 behaviour-cloning loss during imitation (Fig. 5 / 15 analogue).", ""]
         t_lines, t_raw = reward_blocks_table(data, task, block)
         table_no = 3 if task == "task1" else 4
         lines += [f"### Mean reward per step per {block} episodes (Table {table_no} analogue)",
                   "", *t_lines, ""]
         e_lines, e_raw = error_table(data, task)
-        lines += ["### Tracking error (mean |e| over the scenario window) and reduction vs PID", "",
-                  *e_lines, ""]
+        err_fig = _seed_error_figure(data, task)
+        lines += ["### Tracking error (mean |e| over the scenario window) and change vs PID", "",
+                  f"![tracking error per seed, {task}]({err_fig})", "",
+                  "IQM over seeds [95 % bootstrap interval], then every seed's value (seed order; depth "
+                  f"errors above {DIVERGED_M} m in bold). Change vs PID: err / err_PID - 1 per seed, "
+                  "IQM [interval].", "", *e_lines, ""]
         u_lines, u_raw = usage_table(data, task)
         lines += ["### Thruster usage (mean Σ|F| per step)", "", *u_lines, ""]
         s_lines, s_raw = settling_table(data, task)
@@ -659,7 +482,7 @@ def render_campaign_report(out_dir: str | Path) -> Path:
         lines += [f"![{f}]({f})" for f in figs]
         lines.append("")
         tables[task] = {"reward_blocks": t_raw, "errors": e_raw, "usage": u_raw, "settling": s_raw,
-                        "convergence": c_raw, "block": block}
+                        "convergence": c_raw, "block": block, "diverged": diverged[task]}
     lines += ["## Raw results", "",
               "- `results.csv`: one row per run and scenario, every config field as a column;",
               "- `runs/RUN_ID/`: `config.yaml`, `progress.csv` (per episode), `result.json`, "
