@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import shutil
 from pathlib import Path
 
@@ -66,10 +67,11 @@ def test_quick_campaign_end_to_end_resumes_and_re_renders(tmp_path: Path, capsys
     assert len(claims) == 11 and {c["verdict"] for c in claims} <= {"reproduced", "partly", "not"}
     for name in ("training_task1.png", "training_task2.png", "response_task1-normal.png",
                  "response_task1-current.png", "response_task1-fault.png", "response_task2-normal.png",
-                 "response_task2-current.png", "response_task2-fault.png"):
+                 "response_task2-current.png", "response_task2-fault.png", "errors_task1.png",
+                 "errors_task2.png"):
         assert (out / name).stat().st_size > 10_000, name
         assert f"({name})" in report
-    for heading in ("Table 3 analogue", "Table 4 analogue", "reduction vs PID", "Thruster usage",
+    for heading in ("Table 3 analogue", "Table 4 analogue", "change vs PID", "Thruster usage",
                     "Settling time", "Convergence speed", "IL-TD3 : TD3 : DDPG"):
         assert heading in report, heading
     with (out / "results.csv").open(newline="") as fh:
@@ -80,6 +82,15 @@ def test_quick_campaign_end_to_end_resumes_and_re_renders(tmp_path: Path, capsys
     il_err = next(e for e in tables["task1"]["errors"] if e["algorithm"] == "il-td3"
                   and e["scenario"] == "task1-current" and e["channel"] == "z")
     assert len(il_err["values"]) == 2  # per-seed raw values behind every interval
+    assert il_err["mae"]["iqm"] == pytest.approx(sum(il_err["values"]) / 2)  # two seeds: the mean
+    assert "Diverged seeds (depth error > 0.5 m" in report
+    for task in ("task1", "task2"):
+        div = {d["algorithm"]: d for d in tables[task]["diverged"]}
+        assert set(div) == {"il-td3", "td3", "ddpg"}
+        for algo, d in div.items():  # the count is the seeds above 0.5 m in the error table
+            for e in tables[task]["errors"]:
+                if e["algorithm"] == algo and e["channel"] == "z":
+                    assert len(d["diverged"][e["scenario"]]) == sum(v > 0.5 for v in e["values"])
     capsys.readouterr()
 
     # seeds were trained as batches; each seed is still a run of its own
@@ -147,3 +158,55 @@ def test_campaigns_find_each_learner_s_preset_in_the_registry() -> None:
                for t in ("task1", "task2"))
     specs = campaign_specs(CampaignSettings(seeds=1, tasks=("task1",), algorithms=("residual-td3",)))
     assert [s.config().algo.name for s in specs if s.kind == "train"] == ["residual-td3"]
+
+
+def _fake_campaign(errors: dict[str, list[float]], pid: float):  # type: ignore[no-untyped-def]
+    """A campaign of one task and algorithm whose seeds have the given depth errors per scenario."""
+    from uuvrl.experiments.report import CampaignData
+
+    def metrics(err: float) -> dict:
+        return {"channels": {"z": {"mae_window": err, "overshoot": 0.0}}, "thruster_usage_n": 100.0}
+
+    n = len(next(iter(errors.values())))
+    runs = [{"run_id": f"s{k}", "params": {"seed": k},
+             "scenarios": {sc: metrics(v[k]) for sc, v in errors.items()}} for k in range(n)]
+    pid_run = {"run_id": "pid", "scenarios": {sc: metrics(pid) for sc in errors}}
+    return CampaignData(Path("."), {"task2": {"td3": runs}}, {"task2": pid_run}, [])
+
+
+def test_error_table_shows_the_iqm_its_interval_and_every_seed_in_bold_when_diverged() -> None:
+    from uuvrl.experiments.campaign_tables import error_table
+
+    seeds = [4.6, 0.14, 8.3, 0.20, 0.19]
+    data = _fake_campaign({"task2-normal": seeds, "task2-current": seeds, "task2-fault": seeds}, 0.2)
+    lines, raw = error_table(data, "task2")
+    row = raw[0]
+    # IQM of 5 seeds: the mean of the middle three, 0.19, 0.20 and 4.6
+    assert row["mae"]["iqm"] == pytest.approx((0.19 + 0.20 + 4.6) / 3)
+    assert row["mae"]["values"] == seeds and row["values"] == seeds
+    assert 0.14 <= row["mae"]["low"] <= row["mae"]["iqm"] <= row["mae"]["high"] <= 8.3
+    # change vs PID per seed: err / 0.2 - 1; its IQM is the IQM of the errors / 0.2 - 1
+    assert row["change_vs_pid"]["iqm"] == pytest.approx(row["mae"]["iqm"] / 0.2 - 1)
+    assert "1.66 [" in lines[2] and "seeds: **4.6**, 0.14, **8.3**, 0.2, 0.19" in lines[2]
+    assert "±" not in "\n".join(lines)  # no t-interval outside the claims
+
+
+def test_divergence_table_counts_the_seeds_above_half_a_metre_per_scenario() -> None:
+    from uuvrl.experiments.campaign_tables import DIVERGED_M, diverged_seeds, divergence_table
+
+    assert DIVERGED_M == 0.5
+    data = _fake_campaign({"task2-normal": [0.1, 0.6, 0.2, 0.3, 9.0],
+                           "task2-current": [0.1, 0.2, 0.5, 0.3, 0.4],  # 0.5 itself is not above
+                           "task2-fault": [0.7, 0.2, 0.2, 0.3, math.nan]}, 0.2)
+    assert diverged_seeds(data, "task2", "td3", "task2-normal") == [1, 4]
+    assert diverged_seeds(data, "task2", "td3", "task2-current") == []
+    assert diverged_seeds(data, "task2", "td3", "task2-fault") == [0, 4]  # no error: not vouched for
+    lines, raw = divergence_table(data, "task2")
+    assert lines[2].startswith("| TD3 | 2/5 (seeds 1, 4) | 0/5 | 2/5 (seeds 0, 4) | 3/5 (seeds 0, 1, 4) |")
+    assert raw[0]["diverged_any"] == [0, 1, 4]
+    clean = _fake_campaign({sc: [0.2, 0.4, 0.1, 0.3, 0.2] for sc in
+                            ("task2-normal", "task2-current", "task2-fault")}, 0.2)
+    lines, raw = divergence_table(clean, "task2")
+    # 15 ratios, 1, 2, 0.5, 1.5, 1 three times: int(0.25 * 15) = 3 cut from each end (the 0.5s
+    # and the 2s) leaves six 1s and three 1.5s, IQM (6 + 4.5) / 9
+    assert raw[0]["diverged_any"] == [] and raw[0]["depth_vs_pid"]["iqm"] == pytest.approx(10.5 / 9)
