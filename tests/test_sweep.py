@@ -243,8 +243,10 @@ def test_run_one_skips_completed_runs_and_resumes_from_the_checkpoint(tmp_path: 
     # the same run asked to go on to 4 episodes resumes at episode 2 (train.episodes may change)
     (longer,) = expand_grid({**grid, "set": {**TINY, "train.episodes": 4}})
     assert longer.run_id == spec.run_id
+    before = (run / "result.json").read_bytes()
     res = run_one(longer, tmp_path)
     assert res["resumed_from_episode"] == 2 and res["train"]["episodes"] == 4
+    assert (run / "result.previous.json").read_bytes() == before  # the earlier result set aside
     with (run / "progress.csv").open() as fh:
         assert [int(r["episode"]) for r in csv.DictReader(fh)] == [1, 2, 3, 4]
     # another config in the same folder is refused, naming the key, and reported as failed

@@ -93,9 +93,16 @@ def _train_summary(progress: Mapping[str, Any]) -> dict[str, Any]:
             "best_reward": float(np.max(r)), "wall_s": float(progress["wall_s"][-1])}
 
 
+def _set_aside(path: Path) -> None:
+    """Move an earlier ``result.json`` (of another spec, or of an attempt being redone) to
+    ``result.previous.json``, so a rerun that fails loses no measured result."""
+    if path.exists():
+        path.replace(path.with_name(f"{path.stem}.previous{path.suffix}"))
+
+
 def _start_run(spec: RunSpec, out_dir: str | Path) -> tuple[Path, dict[str, Any]]:
-    """Make the run folder fresh for ``spec`` (a stale result of another spec is removed); returns
-    it and the result skeleton."""
+    """Make the run folder fresh for ``spec`` (a stale result of another spec is set aside as
+    ``result.previous.json``); returns it and the result skeleton."""
     run_dir = run_dir_of(spec, out_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     fp = spec.fingerprint()
@@ -105,7 +112,7 @@ def _start_run(spec: RunSpec, out_dir: str | Path) -> tuple[Path, dict[str, Any]
     attempt = {"pid": os.getpid(), "host": socket.gethostname(), "started": started}
     write_json(run_dir / "worker.json", attempt)
     (run_dir / "error.json").unlink(missing_ok=True)
-    (run_dir / RESULT_FILE).unlink(missing_ok=True)
+    _set_aside(run_dir / RESULT_FILE)
     return run_dir, {"run_id": spec.run_id, "kind": spec.kind, "task": spec.task,
                      "params": dict(spec.params), "spec": spec.to_dict(), "fingerprint": fp,
                      "started": started, "worker": attempt}
