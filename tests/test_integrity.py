@@ -254,10 +254,12 @@ def test_committed_actors_without_checksums_still_load() -> None:
     assert torch_files and onnx_files
     for path in torch_files:
         load_actor(path)
-    for path in onnx_files:
+    without = 0
+    for path in onnx_files:  # older ones carry no checksum, newer ones do (and it is checked)
         policy = read_policy_file(path.parent)
-        assert "sha256" not in policy.extra
+        without += "sha256" not in policy.extra
         OnnxPolicy(path, policy)
+    assert without > 0  # the files written before checksums are among them
 
 
 # ---- sweeps ----------------------------------------------------------------------------------
