@@ -12,6 +12,7 @@ from typing import Any
 import pytest
 import torch
 
+from test_train import SMALL, small_config
 from uuvrl.cli import main
 from uuvrl.controllers.policy import OnnxPolicy
 from uuvrl.experiments.evaluation import load_controller
@@ -28,23 +29,14 @@ from uuvrl.experiments.sweep import (
 )
 from uuvrl.io import FileFormatError, check_path_name
 from uuvrl.learning.checkpoint import CheckpointError
-from uuvrl.learning.config import apply_overrides, load_config
+from uuvrl.learning.config import load_config
 from uuvrl.learning.export import export_onnx, load_actor, onnx_checksums, save_actor, write_policy_json
 from uuvrl.learning.networks import Actor
 from uuvrl.learning.trainer import Trainer
 from uuvrl.policy_file import read_policy_file
 
 ROOT = Path(__file__).resolve().parents[1]
-SMALL = [
-    "env.max_steps=20", "algo.actor_hidden=[16, 16]", "algo.critic_hidden=[16, 16]",
-    "algo.batch_size=16", "algo.bc_batch_size=16", "algo.buffer_size=200", "algo.m_min=20",
-    "algo.warmup_steps=20", "algo.updates_per_step=2", "train.checkpoint_every=2",
-    "train.progress_bar=false", "train.tensorboard=false",
-]
-
-
-def small(*extra: str) -> Any:
-    return apply_overrides(load_config(ROOT / "configs/paper/task1-il-td3.yaml"), [*SMALL, *extra])
+small = small_config  # the default test run's small IL-TD3 run (tests/test_train.py)
 
 
 def files(folder: Path) -> dict[str, bytes]:
