@@ -125,3 +125,26 @@ def test_training_config_reaches_domain_and_runaway() -> None:
         apply_overrides(Config(), ["env.domain.current_probability=2"])
     with pytest.raises(ValueError, match=r"env\.runaway"):
         apply_overrides(Config(), ["env.runaway=[1]"])
+
+
+def test_far_starts_put_episodes_in_the_papers_test_region() -> None:
+    """``far_start_probability``: that share of random episodes starts 4 m or more from its
+    target with roll and pitch of 0.5 rad or more (where the paper's test starts); 0 keeps the
+    uniform draws exactly."""
+    from uuvrl.tasks import get_task
+
+    task = get_task("depth-attitude", {"far_start_probability": 0.4})
+    ep = task.sample_episode(np.random.default_rng(0), 4000, "random")
+    gap = np.abs(ep.task_state[:, 0] - ep.goal[:, 0])
+    angles = np.abs(ep.task_state[:, 1:3]).min(axis=1)
+    far = (gap >= 4.0 - 1e-9) & (angles >= 0.5)
+    assert 0.37 < far.mean() < 0.43  # uniform draws alone land there in about 1 %
+    uniform = get_task("depth-attitude", {}).sample_episode(np.random.default_rng(0), 4000, "random")
+    u_gap = np.abs(uniform.task_state[:, 0] - uniform.goal[:, 0])
+    u_far = (u_gap >= 4.0) & (np.abs(uniform.task_state[:, 1:3]).min(axis=1) >= 0.5)
+    assert u_far.mean() < 0.02
+    off = get_task("depth-attitude", {"far_start_probability": 0.0})
+    again = off.sample_episode(np.random.default_rng(0), 4000, "random")
+    assert np.array_equal(again.task_state, uniform.task_state)
+    with pytest.raises(ValueError, match="far_start_probability"):
+        get_task("depth-attitude", {"far_start_probability": 1.5})

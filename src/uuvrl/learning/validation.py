@@ -9,7 +9,8 @@ flies with its PID), with:
   training episodes' seeds, never the paper's six scenarios);
 - a current, a thruster fault and model mismatch drawn per episode from ``train.validation_domain``
   (:mod:`uuvrl.domain`; ``{}``: :data:`VALIDATION_DOMAIN`), whatever the training draws;
-- full-length episodes: no early termination, no runaway truncation.
+- full-length episodes: no early termination, no runaway truncation; the task's own start
+  draws (a training ``far_start_probability`` is set back to 0).
 
 **Score** (lower is better): the tracking error summed over the episodes, divided by the paper
 PID's on the same episodes (computed once per run). A episode's tracking error is its mean
@@ -68,7 +69,11 @@ class Errors:
 def validation_env_options(cfg: Config) -> dict[str, Any]:
     """Env overrides of the validation episodes (see the module docstring)."""
     domain = dict(cfg.train.validation_domain) or dict(VALIDATION_DOMAIN)
-    return {"scenario": "random", "early_termination": False, "runaway": None, "domain": domain}
+    out: dict[str, Any] = {"scenario": "random", "early_termination": False, "runaway": None,
+                           "domain": domain}
+    if cfg.env.task_params.get("far_start_probability"):  # a training aid: validate on the task's draws
+        out["task_params"] = {**cfg.env.task_params, "far_start_probability": 0.0}
+    return out
 
 
 def _fly(env: Any, act: Any, seeds: list[int], attitude: bool) -> Errors:

@@ -81,6 +81,14 @@ class DepthAttitudeTask(Task):
     """``random`` scenario: target depth ~ U[lo, hi], m."""
     target_angle_range_rad: tuple[float, float] = (-0.2, 0.2)
     """``random`` scenario: target roll and pitch ~ U[lo, hi], rad."""
+    far_start_probability: float = 0.0
+    """``random`` scenario: chance that an episode starts far from its target, the region of the
+    paper's test (a descent or climb of ``far_start_depth_m`` or more, roll and pitch of
+    ``far_start_angle_rad`` or more in magnitude). That region lies in the reward's terminal case,
+    which uniform draws reach in about 1 % of episodes (and, with early termination, end
+    at once), so a policy trained on them never practises it. 0: uniform draws only."""
+    far_start_depth_m: float = 4.0
+    far_start_angle_rad: float = 0.5
     paper_start: tuple[float, ...] = (0.2, 1.0, -1.0, 0.0, 0.0, 0.0)
     """``paper`` scenario start ``s1`` = [z, phi, theta, w, p, q]."""
     paper_target: tuple[float, float, float] = (5.0, 0.0, 0.0)
@@ -98,6 +106,9 @@ class DepthAttitudeTask(Task):
                 raise ValueError(f"task {self.name!r}: {label} needs 3 values (z, phi, theta)")
         if len(self.paper_start) != 6 or len(self.paper_target) != 3:
             raise ValueError(f"task {self.name!r}: paper_start needs 6 values, paper_target 3")
+        if not 0.0 <= self.far_start_probability <= 1.0:
+            raise ValueError(f"task {self.name!r}: far_start_probability must be in [0, 1], "
+                             f"got {self.far_start_probability!r}")
 
     def sample_episode(self, rng: np.random.Generator, n: int, scenario: str) -> Episode:
         """``random``: 5 uniform draws per episode in the order z0, phi0, theta0 | z_exp,
@@ -115,7 +126,34 @@ class DepthAttitudeTask(Task):
         goal[:, 0] = _scale(draws[:, 3], self.target_depth_range_m)
         goal[:, 1] = _scale(draws[:, 4], self.target_angle_range_rad)
         goal[:, 2] = _scale(draws[:, 5], self.target_angle_range_rad)
+        if self.far_start_probability > 0:  # extra draws only when on: the uniform stream is kept
+            self._far_starts(rng, state, goal)
         return Episode(state, goal)
+
+    def _far_starts(self, rng: np.random.Generator, state: FloatArray, goal: FloatArray) -> None:
+        """Move the rows drawn as far starts (``far_start_probability``) into the far region:
+        start and target depth at opposite ends of their ranges (at least ``far_start_depth_m``
+        apart where the ranges allow), roll and pitch of magnitude ``far_start_angle_rad`` up
+        to the range's edge, random signs."""
+        n = state.shape[0]
+        u = rng.random((n, 6))
+        far = u[:, 0] < self.far_start_probability
+        lo, hi = self.start_depth_range_m
+        t_lo, t_hi = self.target_depth_range_m
+        down = u[:, 1] < 0.5
+        gap = self.far_start_depth_m
+        z0 = np.where(down, lo + u[:, 2] * max(0.0, (t_hi - gap) - lo),
+                      hi - u[:, 2] * max(0.0, hi - (t_lo + gap)))
+        zt = np.where(down, np.maximum(z0 + gap, t_lo), np.minimum(z0 - gap, t_hi))
+        zt = np.clip(zt, t_lo, t_hi)
+        a_max = max(abs(self.start_angle_range_rad[0]), abs(self.start_angle_range_rad[1]))
+        a_min = min(self.far_start_angle_rad, a_max)
+        mags = a_min + u[:, 3:5] * (a_max - a_min)
+        signs = np.where(rng.random((n, 2)) < 0.5, -1.0, 1.0)
+        state[far, Z] = z0[far]
+        goal[far, 0] = zt[far]
+        state[far, PHI] = (mags[:, 0] * signs[:, 0])[far]
+        state[far, THETA] = (mags[:, 1] * signs[:, 1])[far]
 
     def goal_from_target(self, target: Any, n: int) -> FloatArray:
         """Target [z, phi, theta] (m, rad, rad), one row for all or (n, 3)."""
