@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -238,3 +239,20 @@ def test_named_controllers_are_built_for_the_nominal_vehicle(tmp_path, monkeypat
     assert len(seen) == 1
     np.testing.assert_array_equal(seen[0], get_vehicle("odin").params)
     assert result["scenario"]["model_scale"] == {"mass": 1.5}
+
+
+@pytest.mark.slow
+def test_a_torch_run_folder_benchmarks_in_worker_processes(tmp_path):
+    """A run folder with actor.safetensors loads as a torch policy in each worker; the workers
+    are spawned (a forked child running torch after its parent did could hang for ever)."""
+    from uuvrl.learning.config import apply_overrides, load_config
+    from uuvrl.learning.trainer import Trainer
+
+    root = Path(__file__).resolve().parents[1]
+    cfg = apply_overrides(load_config(root / "configs/paper/task1-td3.yaml"), [
+        "env.max_steps=20", "algo.actor_hidden=[8]", "algo.critic_hidden=[8]", "algo.batch_size=8",
+        "algo.warmup_steps=10", "train.episodes=1", "train.progress_bar=false", "train.tensorboard=false"])
+    Trainer(cfg, tmp_path / "run").run()
+    suite, out = small_suite(tmp_path / "suite"), tmp_path / "out"
+    res = run_benchmark([str(tmp_path / "run")], out, suite, seeds=2, jobs=2, reps=50)
+    assert res.ran == 4  # the PID and the run, on both scenarios

@@ -14,6 +14,7 @@ is a model error it meets, as a trained policy meets it.
 from __future__ import annotations
 
 import functools
+import multiprocessing
 import os
 import re
 import time
@@ -168,7 +169,10 @@ def run_units(units: Sequence[Unit], seeds: int, jobs: int = 2,
             save(u, run_unit(u.controller.members[u.member_index], str(u.entry.path), seeds))
         return
     workers = min(jobs, len(units), os.cpu_count() or 1)
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    # spawned, not forked: a forked child that runs torch after its parent has (a run folder's
+    # actor.safetensors loads as a TorchPolicy) can hang for ever on the parent's thread-pool locks
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
         futures = {pool.submit(run_unit, u.controller.members[u.member_index], str(u.entry.path), seeds): u
                    for u in units}
         for fut in show(as_completed(futures), len(units)):
