@@ -129,7 +129,6 @@ class Validator:
             return pid.act(np.asarray(obs)[None], batch_info(info))[0]
 
         pid.reset(1)
-        self._pid_act = pid_act
         self.pid = _fly(pid_env, pid_act, self.seeds, self.attitude)
         pid_env.close()
         self.best_score = math.inf
