@@ -37,7 +37,7 @@ import numpy as np
 
 from uuvrl.ocean import CurrentProfile, SinusoidalForce, make_current
 from uuvrl.thrusters import ThrusterFault
-from uuvrl.vehicles.perturb import MODEL_SCALE_KEYS, ModelScale
+from uuvrl.vehicles.perturb import MODEL_SCALE_KEYS, ModelScale, known_keys
 
 CURRENT_KINDS: tuple[str, ...] = ("paper", "sine", "constant-force", "gauss-markov")
 
@@ -115,13 +115,7 @@ class DomainRandomisation:
         """From the env option (None or a mapping; unknown keys named with the allowed ones)."""
         if value is None or isinstance(value, DomainRandomisation):
             return value
-        if not isinstance(value, Mapping):
-            raise ValueError(f"option 'domain' must be a mapping, got {value!r}")
-        allowed = [f.name for f in dataclasses.fields(cls)]
-        bad = sorted(set(value) - set(allowed))
-        if bad:
-            raise ValueError(f"unknown domain key(s) {bad}; allowed are {allowed}")
-        return cls(**dict(value))
+        return cls(**known_keys(value, [f.name for f in dataclasses.fields(cls)], "domain"))
 
     @property
     def active(self) -> bool:

@@ -56,12 +56,7 @@ class ModelScale:
             return cls()
         if isinstance(value, ModelScale):
             return value
-        if not isinstance(value, Mapping):
-            raise ValueError(f"model_scale must be a mapping of {list(MODEL_SCALE_KEYS)}, got {value!r}")
-        bad = sorted(set(value) - set(MODEL_SCALE_KEYS))
-        if bad:
-            raise ValueError(f"unknown model_scale key(s) {bad}; allowed are {list(MODEL_SCALE_KEYS)}")
-        return cls(**dict(value))
+        return cls(**known_keys(value, MODEL_SCALE_KEYS, "model_scale"))
 
     @property
     def nominal(self) -> bool:
@@ -69,6 +64,17 @@ class ModelScale:
 
     def as_dict(self) -> dict[str, float]:
         return {k: getattr(self, k) for k in MODEL_SCALE_KEYS}
+
+
+def known_keys(value: Any, allowed: tuple[str, ...] | list[str], what: str) -> dict[str, Any]:
+    """``value`` as a dict if it is a mapping whose keys are all ``allowed``; else a ValueError
+    naming ``what``, the unknown keys and the allowed ones (the settings mappings' one check)."""
+    if not isinstance(value, Mapping):
+        raise ValueError(f"{what} must be a mapping of {list(allowed)}, got {value!r}")
+    bad = sorted(set(value) - set(allowed))
+    if bad:
+        raise ValueError(f"unknown {what} key(s) {bad}; allowed are {list(allowed)}")
+    return dict(value)
 
 
 def _odin(scale: ModelScale) -> Vehicle:
@@ -109,4 +115,4 @@ def scaled_vehicle(name: str, scale: ModelScale | Mapping[str, Any] | None) -> V
     return factory(ModelScale.from_mapping(scale))
 
 
-__all__ = ["MODEL_SCALE_KEYS", "SCALE_RANGE", "ModelScale", "scaled_vehicle"]
+__all__ = ["MODEL_SCALE_KEYS", "SCALE_RANGE", "ModelScale", "known_keys", "scaled_vehicle"]
