@@ -189,7 +189,7 @@ def test_policy_file_residual_entry_round_trips_and_is_checked() -> None:
     }
     pf = PolicyFile.from_dict(base)
     assert pf.residual_scale == 0.3 and pf.to_dict() == base
-    for bad, field in (({"base": "lqr", "scale": 0.3}, "residual.base"),
+    for bad, field in (({"base": "lqg", "scale": 0.3}, "residual.base"),
                        ({"base": "pid", "scale": -1}, "residual.scale"),
                        ({"base": "pid", "scale": 0.3, "pid_reading": 3}, "residual.pid_reading"),
                        ("pid", "residual")):
@@ -245,3 +245,43 @@ def test_actor_burn_in_trains_the_critics_only_then_the_actor(n_seeds: int) -> N
     assert not math.isnan(lanes.end_episode(0)["critic_loss"])  # the critics did learn
     step(20)  # past the burn-in: the actor moves
     assert not all(torch.equal(a, b) for a, b in zip(actor0, lanes.actor_of(0).parameters()))
+
+
+@pytest.mark.parametrize("base", ["lqr", "pid-tuned"])
+def test_residual_on_another_base_starts_as_that_controller_and_evaluates_as_it(
+        tmp_path: Path, base: str) -> None:
+    """``algo.residual_base``: the untrained run acts exactly as the named controller in training
+    and evaluates (from policy.json alone) exactly as it; policy.json names the base."""
+    from uuvrl.controllers.registry import controller_for_env
+
+    cfg = _cfg(residual_base=base)
+    env = make_learner_env(cfg)
+    plain = make_env(cfg)
+    ref = controller_for_env(base, plain)
+    obs, info = env.reset(seed=3)
+    p_obs, p_info = plain.reset(seed=3)
+    ref.reset(1)
+    for _ in range(20):
+        obs, *_, info = env.step(np.zeros(4))
+        a = ref.act(p_obs[None], batch_info(p_info))[0]
+        p_obs, *_, p_info = plain.step(a)
+        assert np.array_equal(env.last_action, a) and np.array_equal(obs, p_obs)
+
+    run = _train(tmp_path, "untrained", "train.episodes=1", "algo.warmup_steps=1000",
+                 f"algo.residual_base={base}")
+    policy = read_policy_file(run)
+    assert policy.residual is not None and policy.residual["base"] == base
+    assert "pid_reading" not in policy.residual
+    scenario = load_scenario("task1-current")
+    rec = evaluate(load_controller(run), scenario)[0][0]
+    own = evaluate(load_controller(base), scenario)[0][0]
+    assert np.array_equal(rec.actions, own.actions) and np.array_equal(rec.states, own.states)
+
+
+def test_residual_base_is_checked() -> None:
+    with pytest.raises(ValueError, match=r"algo\.residual_base.*unknown controller 'lqg'.*'lqr'"):
+        _cfg(residual_base="lqg")
+    with pytest.raises(ValueError, match=r"algo\.residual_base.*fault_aware"):
+        _cfg(residual_base="lqr:fault_aware=true")
+    with pytest.raises(ValueError, match=r"algo\.residual_base.*no option 'gain'"):
+        _cfg(residual_base="lqr:gain=3")

@@ -22,8 +22,9 @@ The keys after ``onnx`` are optional; other keys are kept as :attr:`PolicyFile.e
 
 A residual policy (``uuvrl.learning.residual``) adds ``"residual": {"base": "pid", "scale": 0.3,
 "pid_reading": "normalized", "mapping": RESIDUAL_MAPPING}``: its ONNX graph is then a correction,
-not a controller, and the action is ``clip(pid_action + scale * thrust_n / thrust_limit_n, -1, 1)``
-with the paper's PID of the task (:class:`uuvrl.controllers.residual.ResidualController`). Files
+not a controller, and the action is ``clip(base_action + scale * thrust_n / thrust_limit_n, -1, 1)``
+with the base the file names: the paper's PID of the task (``pid``) or a named controller
+(``lqr``, ``pid-tuned``, ...; :class:`uuvrl.controllers.residual.ResidualController`). Files
 without the key are plain policies, as before.
 """
 
@@ -44,9 +45,10 @@ POLICY_FORMAT = "uuvrl-policy-1"
 ACTION_RANGE = (-1.0, 1.0)
 ACTION_MAPPING = "thrust_n = action * thrust_limit_n"
 OBSERVATION_DTYPE = "float32"
-RESIDUAL_BASES = ("pid",)
-"""Controllers a residual policy can correct (``residual.base``)."""
-RESIDUAL_MAPPING = "action = clip(pid_action + scale * thrust_n / thrust_limit_n, -1, 1)"
+RESIDUAL_BASES = ("pid", "pid-tuned", "lqr", "mpc")
+"""Controllers a residual policy can correct (``residual.base``: one of these names, with options
+as ``NAME:KEY=VALUE,...``; :mod:`uuvrl.controllers.registry`)."""
+RESIDUAL_MAPPING = "action = clip(base_action + scale * thrust_n / thrust_limit_n, -1, 1)"
 
 _OPTIONAL_KEYS = ("observation_set", "vehicle", "actuated_thrusters", "episodes", "env_steps", "seed",
                   "residual")
@@ -321,8 +323,9 @@ class PolicyFile:
         if not isinstance(res, Mapping):
             raise fail("residual", f"must be an object, got {type(res).__name__}")
         base = res.get("base")
-        if base not in RESIDUAL_BASES:
-            raise fail("residual.base", f"must be one of {list(RESIDUAL_BASES)}, got {base!r}")
+        if not isinstance(base, str) or base.partition(":")[0] not in RESIDUAL_BASES:
+            raise fail("residual.base", f"must be one of {list(RESIDUAL_BASES)} (with options as "
+                       f"NAME:KEY=VALUE,...), got {base!r}")
         scale: Any = res.get("scale")
         if not _is_number(scale) or not (math.isfinite(scale) and scale > 0):
             raise fail("residual.scale", f"must be a finite number > 0, got {scale!r}")
@@ -330,7 +333,7 @@ class PolicyFile:
         if reading is not None and (not isinstance(reading, str) or not reading):
             raise fail("residual.pid_reading", f"must be a non-empty string, got {reading!r}")
         if self.vehicle is None:
-            raise fail("vehicle", "is needed by a residual policy (its PID is built for the vehicle)")
+            raise fail("vehicle", "is needed by a residual policy (its base is built for the vehicle)")
 
     @property
     def residual_scale(self) -> float | None:

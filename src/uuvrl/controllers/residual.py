@@ -1,15 +1,16 @@
 """A learned correction on top of a base controller: ``action = clip(base + scale * r, -1, 1)``.
 
 The residual learner (:mod:`uuvrl.learning.residual`) trains an actor ``r(obs)`` in [-1, 1]
-whose output, times ``scale``, is added to the paper's PID. Its exported actor is therefore a
+whose output, times ``scale``, is added to a base controller (the paper's PID by default, or a
+named controller such as ``lqr``). Its exported actor is therefore a
 correction, not a controller: :class:`ResidualController` puts the two back together, and
 :func:`residual_action` is the one formula, shared by training (the PID-in-the-loop env) and
 evaluation / deployment (this controller), so both apply the same sum and clip.
 
 ``policy.json`` of such a policy carries ``"residual": {"base": "pid", "scale": ...,
-"pid_reading": ...}`` (:attr:`uuvrl.policy_file.PolicyFile.residual`); :func:`pid_for_policy`
-builds the PID it names from the file alone (vehicle, task, dt, thrusters), so an ONNX-only
-install (``uuvrl deploy``) runs it too.
+"pid_reading": ...}`` or ``{"base": "lqr", ...}`` (:attr:`uuvrl.policy_file.PolicyFile.residual`);
+:func:`base_for_policy` builds the base it names from the file alone (vehicle, task, dt,
+thrusters), so an ONNX-only install (``uuvrl deploy``) runs it too.
 """
 
 from __future__ import annotations
@@ -61,27 +62,33 @@ class ResidualController:
         return residual_action(base, self.residual.act(obs, info), self.scale)
 
 
-def pid_for_policy(policy: PolicyFile, task: str) -> PIDController:
-    """The PID a residual ``policy`` corrects: the paper's PID for ``task`` on the file's vehicle,
-    at its ``dt_s``, driving its thrusters, with its ``residual.pid_reading`` (the task's default
-    reading if the file names none)."""
+def base_for_policy(policy: PolicyFile, task: str) -> Controller:
+    """The controller a residual ``policy`` corrects, for ``task`` on the file's vehicle, at its
+    ``dt_s``, driving its thrusters: ``base`` ``pid`` is the paper's PID with the file's
+    ``residual.pid_reading`` (the task's default reading if it names none); any other base is
+    the registry's controller of that spec (:func:`uuvrl.controllers.registry.build_controller`)."""
     if policy.residual is None:
         raise ValueError("policy.json has no 'residual' entry: not a residual policy")
     if policy.vehicle is None:
         raise ValueError("a residual policy.json must name its vehicle")
     vehicle = get_vehicle(policy.vehicle)
-    reading = policy.residual.get("pid_reading")
-    return PIDController.paper(task, vehicle, policy.dt_s, reading,
-                               action_thrusters=policy.thruster_indices(vehicle.thruster_names))
+    thrusters = policy.thruster_indices(vehicle.thruster_names)
+    spec = str(policy.residual.get("base", "pid"))
+    if spec == "pid":
+        reading = policy.residual.get("pid_reading")
+        return PIDController.paper(task, vehicle, policy.dt_s, reading, action_thrusters=thrusters)
+    from uuvrl.controllers.registry import build_controller
+
+    return build_controller(spec, vehicle, policy.dt_s, task, thrusters)
 
 
 def residual_controller(policy: PolicyFile, learned: Controller, task: str) -> ResidualController:
-    """The controller of a residual ``policy``: its PID (:func:`pid_for_policy`) plus ``scale``
+    """The controller of a residual ``policy``: its base (:func:`base_for_policy`) plus ``scale``
     times ``learned`` (the exported actor run by torch or onnxruntime)."""
     scale = policy.residual_scale
     if scale is None:
         raise ValueError("policy.json has no 'residual' entry: not a residual policy")
-    return ResidualController(pid_for_policy(policy, task), learned, scale)
+    return ResidualController(base_for_policy(policy, task), learned, scale)
 
 
-__all__ = ["ResidualController", "pid_for_policy", "residual_action", "residual_controller"]
+__all__ = ["ResidualController", "base_for_policy", "residual_action", "residual_controller"]

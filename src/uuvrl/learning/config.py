@@ -196,8 +196,12 @@ class AlgoConfig:
                                  0, 10**6)
     q_filter: bool = _f(False, "td3-bc: clone only where Q(s, a_pid) > Q(s, pi(s)) (Nair et al. 2018)")
     residual_scale: float = _f(
-        0.3, "residual-td3: bound of the learned correction, action = clip(PID + scale * actor, -1, 1) "
+        0.3, "residual-td3: bound of the learned correction, action = clip(base + scale * actor, -1, 1) "
         "(action units; docs/learning.md)", 0, 2, lo_open=True
+    )
+    residual_base: str = _f(
+        "pid", "residual-td3: the controller the actor corrects: pid (the paper's), pid-tuned, lqr or "
+        "mpc, with options as NAME:KEY=VALUE,... (docs/baselines.md)"
     )
     def __post_init__(self) -> None:
         from uuvrl.learning import registry  # the learners' own checks (e.g. DDPG's switches)

@@ -1,4 +1,8 @@
-"""Residual TD3 (``residual-td3``): TD3 learning a bounded correction on top of the paper's PID.
+"""Residual TD3 (``residual-td3``): TD3 learning a bounded correction on top of a base controller.
+
+The base is ``algo.residual_base``: the paper's PID (``pid``, the default) or any controller of
+:mod:`uuvrl.controllers.registry` (``pid-tuned``, ``lqr``, ``mpc``, with options). Below, "the
+PID" stands for whichever base the run names.
 
 The action sent to the thrusters is ``clip(PID(obs, info) + scale * u, -1, 1)`` with
 ``u = tanh(MLP(obs))`` in [-1, 1] the actor's output and ``scale = algo.residual_scale`` (default
@@ -30,7 +34,8 @@ Design (how the PID and TD3 meet):
   of 0.1 is 0.1 * scale in action units. The warm-up (``algo.warmup_steps``) draws ``u``
   uniformly in [-1, 1]: the PID plus a uniform correction within +/- scale.
 - **Export**: ``actor.onnx`` / ``actor.safetensors`` hold the residual actor (``u``); the run's
-  ``policy.json`` records ``"residual": {"base": "pid", "scale": ..., "pid_reading": ...}``, and
+  ``policy.json`` records ``"residual": {"base": "pid", "scale": ..., "pid_reading": ...}`` (or
+  ``"base": "lqr"``, the spec of another base), and
   :func:`uuvrl.experiments.evaluation.load_controller` loads the run as
   :class:`~uuvrl.controllers.residual.ResidualController` (PID + scale * actor), so
   ``uuvrl evaluate --controller RUN`` and ``uuvrl deploy`` run the controller that was trained.
@@ -46,7 +51,7 @@ import gymnasium
 import numpy as np
 import torch
 
-from uuvrl.controllers.base import batch_info
+from uuvrl.controllers.base import Controller, batch_info
 from uuvrl.controllers.pid import PIDController
 from uuvrl.controllers.residual import residual_action
 from uuvrl.learning import registry
@@ -58,12 +63,12 @@ from uuvrl.policy_file import RESIDUAL_MAPPING
 
 
 class ResidualPIDEnv(gymnasium.Wrapper):  # type: ignore[type-arg]
-    """The training env with the paper's PID in the loop: ``step(u)`` sends
-    ``clip(PID(obs, info) + scale * u, -1, 1)`` to the wrapped env (observations, rewards and
-    infos unchanged). :attr:`last_base` and :attr:`last_action` are the PID's and the sent
-    action of the last step."""
+    """The training env with its base controller in the loop (``pid``: the paper's PID unless
+    another controller is given): ``step(u)`` sends ``clip(base(obs, info) + scale * u, -1, 1)``
+    to the wrapped env (observations, rewards and infos unchanged). :attr:`last_base` and
+    :attr:`last_action` are the base's and the sent action of the last step."""
 
-    def __init__(self, env: gymnasium.Env, scale: float, pid: PIDController | None = None) -> None:  # type: ignore[type-arg]
+    def __init__(self, env: gymnasium.Env, scale: float, pid: Controller | None = None) -> None:  # type: ignore[type-arg]
         super().__init__(env)
         if not (math.isfinite(scale) and scale > 0):
             raise ValueError(f"residual scale must be a finite number > 0, got {scale!r}")
@@ -128,29 +133,55 @@ def make_residual_td3(obs_dim: int, act_dim: int, cfg: Config, seed: int) -> Res
     return ResidualTD3(obs_dim, act_dim, cfg.algo, seed, cfg.resolved_speed())
 
 
+def base_controller(env: gymnasium.Env, spec: str) -> Controller:  # type: ignore[type-arg]
+    """The base a residual run corrects, for ``env``: ``pid`` is the paper's PID of the env's
+    task (:meth:`PIDController.for_env`), any other spec the registry's controller."""
+    if spec == "pid":
+        return PIDController.for_env(env)
+    from uuvrl.controllers.registry import controller_for_env
+
+    return controller_for_env(spec, env)
+
+
 def wrap_env(env: gymnasium.Env, cfg: Config) -> ResidualPIDEnv:  # type: ignore[type-arg]
-    """The env ``residual-td3`` acts in: ``env`` with its PID in the loop."""
-    return ResidualPIDEnv(env, cfg.algo.residual_scale)
+    """The env ``residual-td3`` acts in: ``env`` with its base controller in the loop."""
+    return ResidualPIDEnv(env, cfg.algo.residual_scale, base_controller(env, cfg.algo.residual_base))
 
 
 def policy_fields(env: gymnasium.Env, cfg: Config) -> dict[str, Any]:  # type: ignore[type-arg]
     """``policy.json``'s ``residual`` entry: what the exported actor is added to."""
-    pid = env.pid if isinstance(env, ResidualPIDEnv) else PIDController.for_env(env)
-    return {"residual": {"base": "pid", "scale": float(cfg.algo.residual_scale),
-                         "pid_reading": pid.config.reading, "mapping": RESIDUAL_MAPPING}}
+    spec = cfg.algo.residual_base
+    entry: dict[str, Any] = {"base": spec, "scale": float(cfg.algo.residual_scale)}
+    if spec == "pid":
+        pid = env.pid if isinstance(env, ResidualPIDEnv) else PIDController.for_env(env)
+        entry["pid_reading"] = pid.config.reading  # type: ignore[attr-defined]
+    return {"residual": {**entry, "mapping": RESIDUAL_MAPPING}}
 
 
-def check_scale(algo: AlgoConfig) -> None:
-    """``algo.residual_scale`` must be a finite number in (0, 2] (2 spans the action range)."""
+def check_settings(algo: AlgoConfig) -> None:
+    """``algo.residual_scale`` must be a finite number in (0, 2] (2 spans the action range);
+    ``algo.residual_base`` a controller spec of the registry that :func:`base_controller` can
+    rebuild from ``policy.json`` alone (so not a fault-aware one: a deployed vehicle's fault
+    model is unknown)."""
     s = algo.residual_scale
     if not (math.isfinite(s) and 0 < s <= 2):
         raise ValueError(f"algo.residual_scale must be in (0, 2] (action units), got {s!r}")
+    from uuvrl.controllers.registry import parse_spec
+
+    try:
+        _, options = parse_spec(str(algo.residual_base))
+    except ValueError as err:
+        raise ValueError(f"algo.residual_base: {err}") from None
+    if options.get("fault_aware"):
+        raise ValueError(f"algo.residual_base {algo.residual_base!r}: a residual's base is rebuilt "
+                         "from policy.json without the env's fault model; drop fault_aware")
 
 
 RESIDUAL_TD3_SPEC = registry.register(registry.LearnerSpec(
     name="residual-td3", label="Residual TD3", make=make_residual_td3,
-    summary="TD3 learning a correction within +/- algo.residual_scale on top of the paper's PID",
-    validate=check_scale, steps_before_updates=warmup_steps, cost_rank=1,
+    summary="TD3 learning a correction within +/- algo.residual_scale on top of algo.residual_base "
+            "(the paper's PID by default)",
+    validate=check_settings, steps_before_updates=warmup_steps, cost_rank=1,
     presets=("residual/task1-residual-td3.yaml", "residual/task2-residual-td3.yaml"),
     wrap_env=wrap_env, policy_fields=policy_fields,
 ))
