@@ -1,7 +1,11 @@
 """Classical baselines: LQR (stable closed loop, no offset under a constant force), MPC (thrust
-bounds, reaches the task-1 target), the controller registry and its errors, the new metrics."""
+bounds, reaches the task-1 target on ODIN and the BlueROV2, its 6-DOF model is the vehicle's), the
+controller registry and its errors, the new metrics."""
 
 from __future__ import annotations
+
+import dataclasses
+import importlib.util
 
 import gymnasium as gym
 import numpy as np
@@ -15,6 +19,8 @@ from uuvrl.experiments.metrics import thruster_chatter, thruster_peak
 from uuvrl.experiments.scenarios import load_scenario
 from uuvrl.rollout import run_episode
 from uuvrl.vehicles import get_vehicle, odin
+from uuvrl.vehicles.bluerov2 import THRUSTER_DIRECTIONS, THRUSTER_POSITIONS_M, bluerov2_heavy_params
+from uuvrl.vehicles.rigid_body import RigidBodyParams, rigid_body_vehicle
 
 ODIN = odin()
 
@@ -98,10 +104,116 @@ def test_mpc_respects_bounds_and_reaches_the_task1_target() -> None:
     assert abs(state[0] - 5.0) < 0.05 and abs(state[1]) < 0.02 and abs(state[2]) < 0.02
 
 
-def test_mpc_is_odin_only_with_a_clear_error() -> None:
+def test_mpc_on_bluerov2_respects_bounds_and_reaches_the_task1_target() -> None:
     pytest.importorskip("casadi")
-    with pytest.raises(ValueError, match="model of \\['odin'\\] only"):
-        build_controller("mpc", get_vehicle("bluerov2-heavy"), 0.1, "depth-attitude")
+    from uuvrl.controllers.base import batch_info
+
+    env = paper_env("uuvrl/BlueROV2DepthAttitude-v0", max_steps=200)
+    ctrl = controller_for_env("mpc", env)
+    obs, info = env.reset(seed=0)
+    ctrl.reset(1)
+    limit = env.unwrapped.vehicle.thrust_limit_n
+    raw, states = [], []
+    for _ in range(200):
+        a = ctrl.act(obs[None], batch_info(info))
+        raw.append(ctrl.u_raw[0].copy())
+        obs, _, _, _, info = env.step(a[0])
+        assert np.all(np.abs(info["thrust_command_n"]) <= limit + 1e-9)
+        assert np.all(info["thrust_command_n"][:4] == 0.0)  # the horizontal thrusters are not used
+        states.append(info["state"][[2, 3, 4]])
+    raw_arr = np.array(raw)
+    assert np.max(np.abs(raw_arr)) <= 1.0 + 1e-6 and np.max(np.abs(raw_arr)) > 0.99
+    last = np.abs(np.array(states[-50:]) - [5.0, 0.0, 0.0]).max(axis=0)  # 15-20 s
+    assert last[0] < 0.01 and last[1] < 0.01 and last[2] < 0.01, last
+
+
+def _off_diagonal_rigid_body():
+    """A 6-DOF vehicle with every coupling the BlueROV2 lacks: CG off the origin, products of
+    inertia, a full added-mass matrix."""
+    p = bluerov2_heavy_params()
+    ma = np.diag(p.added_mass)
+    ma[0, 4] = ma[4, 0] = 0.3
+    ma[1, 3] = ma[3, 1] = -0.2
+    ma[2, 5] = ma[5, 2] = 0.1
+    params = dataclasses.replace(p, r_g=(0.01, -0.005, 0.02), r_b=(0.005, 0.002, -0.03),
+                                 I_products=(0.01, -0.02, 0.015), added_mass=tuple(ma.ravel()))
+    assert isinstance(params, RigidBodyParams)
+    return rigid_body_vehicle("rigid-body-coupled", params, THRUSTER_POSITIONS_M, THRUSTER_DIRECTIONS, 40.0)
+
+
+@pytest.mark.parametrize("which", ["bluerov2-heavy", "scaled", "coupled"])
+def test_mpc_rigid_body_model_is_the_vehicles_derivative(which: str) -> None:
+    """The MPC's CasADi 6-DOF model against the vehicle's own compiled derivative at random states
+    and thrusts: within 1e-9 relative with |v| exact; with the solver's smoothing of |v| within
+    |M^-1| D_quad e / 2 (5.3e-6 m/s^2 at most on the BlueROV2)."""
+    ca = pytest.importorskip("casadi")
+    from uuvrl.controllers.mpc import ABS_SMOOTHING, rigid_body_casadi
+    from uuvrl.vehicles.perturb import scaled_vehicle
+    from uuvrl.vehicles.rigid_body import _P_DQUAD, _P_MINV
+
+    if which == "coupled":
+        vehicle = _off_diagonal_rigid_body()
+    elif which == "scaled":
+        vehicle = scaled_vehicle("bluerov2-heavy", {"mass": 1.2, "damping": 0.7, "buoyancy": 1.05})
+    else:
+        vehicle = get_vehicle(which)
+    exact = rigid_body_casadi(ca, vehicle, smoothing=0.0)
+    smooth = rigid_body_casadi(ca, vehicle)
+    prm = vehicle.params
+    m_inv, d_quad = np.abs(prm[_P_MINV:_P_MINV + 36].reshape(6, 6)), prm[_P_DQUAD:_P_DQUAD + 6]
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        x = np.concatenate([rng.uniform(-5, 5, 3), rng.uniform(-1.3, 1.3, 3), rng.uniform(-1.5, 1.5, 6)])
+        tau = vehicle.layout @ (rng.uniform(-1, 1, vehicle.n_thrusters) * vehicle.thrust_limit_n)
+        ref = vehicle.deriv_numpy(x, tau)
+        got = np.asarray(exact(x, tau)).ravel()
+        np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12 * np.abs(ref).max())
+        # |v| (sqrt(v^2 + e) - |v|) = |v| e / (sqrt(v^2 + e) + |v|) <= e / 2: each quadratic damping
+        # force moves by at most D_quad e / 2
+        bound = m_inv @ (d_quad * ABS_SMOOTHING / 2)
+        gap = np.abs(np.asarray(smooth(x, tau)).ravel() - got)
+        assert np.all(gap[:6] == 0.0) and np.all(gap[6:] <= bound * (1 + 1e-6))
+
+
+def test_mpc_step_model_is_rk4_of_the_vehicle_derivative() -> None:
+    """One control period of the MPC's 9-state model against RK4 of ``Vehicle.deriv_numpy`` on
+    the 12 states with the same two sub-steps (x, y, psi random: the 9 states do not read them)."""
+    pytest.importorskip("casadi")
+    from uuvrl.controllers.mpc import RIGID_BODY_SUBSTEP_S
+
+    v = get_vehicle("bluerov2-heavy")
+    ctrl = build_controller("mpc", v, 0.1, "depth-attitude")
+    n_sub = round(0.1 / RIGID_BODY_SUBSTEP_S)
+    h = 0.1 / n_sub
+
+    def rk4(x, tau):
+        for _ in range(n_sub):
+            k1 = v.deriv_numpy(x, tau)
+            k2 = v.deriv_numpy(x + h / 2 * k1, tau)
+            k3 = v.deriv_numpy(x + h / 2 * k2, tau)
+            k4 = v.deriv_numpy(x + h * k3, tau)
+            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return x
+
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        x = np.concatenate([rng.uniform(-5, 5, 3), rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 6)])
+        u = rng.uniform(-1, 1, 4)
+        thrust = np.zeros(8)
+        thrust[4:] = u * v.thrust_limit_n[4:]
+        want = rk4(x, v.layout @ thrust)[ctrl.model_idx]
+        got = np.asarray(ctrl.step_fn(x[ctrl.model_idx], u, np.zeros(3), np.ones(4))).ravel()
+        # the |v| smoothing moves the accelerations by at most |M^-1| D_quad e / 2 (5.3e-6 m/s^2
+        # in sway), so one period's velocities by about 5e-7
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-6)
+
+
+def test_mpc_refuses_a_vehicle_it_has_no_model_of() -> None:
+    pytest.importorskip("casadi")
+    other = dataclasses.replace(ODIN, name="odin-like")
+    with pytest.raises(ValueError, match=r"model of \['odin', 'bluerov2-heavy'\] only .*not of vehicle "
+                                         r"'odin-like'; use 'lqr' or 'pid' there"):
+        build_controller("mpc", other, 0.1, "depth-attitude")
 
 
 def test_registry_errors_list_the_choices() -> None:
@@ -179,8 +291,12 @@ def test_deploy_takes_named_controllers() -> None:
     thrust = adapter.thrust_n(np.zeros((1, 6)), {"state": x, "reference": np.array([[1.5, 0.0, 0.0]]),
                                                 "t": np.array([0.0])})
     assert adapter.name == "lqr" and np.all(thrust[:4] == 0) and np.all(thrust[4:] < 0)  # go down
-    with pytest.raises(ValueError, match="use 'lqr' or 'pid' there"):
-        deploy_controller("mpc", v, "depth-attitude", 0.1)
+    if importlib.util.find_spec("casadi") is not None:
+        mpc = deploy_controller("mpc", v, "depth-attitude", 0.1)
+        mpc.reset()
+        thrust = mpc.thrust_n(np.zeros((1, 6)), {"state": x, "reference": np.array([[1.5, 0.0, 0.0]]),
+                                                 "t": np.array([0.0])})
+        assert mpc.name == "mpc" and np.all(thrust[:4] == 0) and np.all(thrust[4:] < 0)
 
 
 @pytest.mark.parametrize(("spec", "message"), [

@@ -130,8 +130,8 @@ def _entries() -> dict[str, ControllerEntry]:
                                      _fields(PIDConfig), _build_pid_tuned),
         "lqr": ControllerEntry("lqr", "LQR", "discrete LQR with integral action, model linearised "
                                "at the target", _fields(LQRConfig), _build_lqr),
-        "mpc": ControllerEntry("mpc", "MPC", "nonlinear MPC on eq. 25 (CasADi), thrust bounds, "
-                               "ODIN only", mpc_options, _build_mpc),
+        "mpc": ControllerEntry("mpc", "MPC", "nonlinear MPC on the vehicle's model (ODIN's eq. 25, "
+                               "the BlueROV2's 6-DOF; CasADi), thrust bounds", mpc_options, _build_mpc),
     }
 
 
