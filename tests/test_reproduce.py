@@ -1,6 +1,7 @@
 """uuvrl reproduce: the campaign's runs, a --quick campaign end to end (figures, tables, claims,
 raw results), skip-completed on a rerun, an interrupted run resuming from its checkpoint, and
-uuvrl report re-rendering the same numbers without training."""
+uuvrl report re-rendering the same numbers without training; the classical baselines beside the
+PID (--baselines, campaign folders from before it, their columns in the tables)."""
 
 from __future__ import annotations
 
@@ -13,11 +14,11 @@ from pathlib import Path
 import pytest
 
 from uuvrl.cli import main
-from uuvrl.experiments.campaign import QUICK_OVERRIDES, CampaignSettings, campaign_specs
+from uuvrl.experiments.campaign import BASELINES, QUICK_OVERRIDES, CampaignSettings, campaign_specs
 from uuvrl.experiments.sweep import seed_batches
 
 
-def test_campaign_runs_every_algorithm_task_and_seed_plus_the_pid() -> None:
+def test_campaign_runs_every_algorithm_task_and_seed_plus_the_baselines() -> None:
     specs = campaign_specs(CampaignSettings(seeds=3))
     train = [s for s in specs if s.kind == "train"]
     assert len(train) == 2 * 3 * 3 and len({s.run_id for s in specs}) == len(specs)
@@ -26,10 +27,13 @@ def test_campaign_runs_every_algorithm_task_and_seed_plus_the_pid() -> None:
         (t, a, k) for t in ("task1", "task2") for a in ("il-td3", "td3", "ddpg") for k in range(3)}
     assert {c.train.episodes for c in cfgs if c.env.task == "task1"} == {400}  # the presets
     assert all(s.scenarios == (f"{s.task}-normal", f"{s.task}-current", f"{s.task}-fault") for s in specs)
-    pid = [s for s in specs if s.kind == "evaluate"]
-    assert [(s.controller, s.task) for s in pid] == [("pid", "task1"), ("pid", "task2")]
+    # one evaluation run per (baseline, task): the paper's PID and, by default, pid-tuned, LQR, MPC
+    assert BASELINES == ("pid", "pid-tuned", "lqr", "mpc")
+    base = [s for s in specs if s.kind == "evaluate"]
+    assert [(s.controller, s.task) for s in base] == [(b, t) for t in ("task1", "task2") for b in BASELINES]
+    assert [s.label for s in base[:4]] == ["PID", "PID (tuned)", "LQR", "MPC"]
     # each (task, algorithm)'s seeds train as one batch, unless asked not to
-    assert [len(u) for u in seed_batches(specs)] == [3] * 6 + [1, 1]
+    assert [len(u) for u in seed_batches(specs)] == [3] * 6 + [1] * 8
     singles = campaign_specs(CampaignSettings(seeds=3, batch_seeds=False))
     assert all(len(u) == 1 for u in seed_batches(singles))
     assert [s.fingerprint() for s in singles] == [s.fingerprint() for s in specs]  # same runs
@@ -48,15 +52,74 @@ def test_campaign_settings_errors_name_the_option() -> None:
         campaign_specs(CampaignSettings(overrides=(("algo.tua", 1.0),)))
 
 
+def test_baselines_are_checked_by_the_registry_and_always_include_the_paper_pid() -> None:
+    assert CampaignSettings(baselines=("lqr",)).baselines == ("pid", "lqr")  # the claims need the PID
+    assert CampaignSettings(baselines=("mpc", "pid")).baselines == ("mpc", "pid")  # as given
+    specs = campaign_specs(CampaignSettings(seeds=1, tasks=("task2",),
+                                            baselines=("mpc:fault_aware=true", "mpc:horizon=10.5")))
+    assert [(s.run_id, s.label) for s in specs if s.kind == "evaluate"] == [
+        ("task2_pid", "PID"), ("task2_mpc-fault-aware-true", "MPC (fault-aware)"),
+        ("task2_mpc-horizon-10.5", "MPC (horizon=10.5)")]
+    with pytest.raises(ValueError, match=r"--baselines 'lqg': unknown controller 'lqg'; choose from "
+                                         r"\['pid', 'pid-tuned', 'lqr', 'mpc'\]"):
+        campaign_specs(CampaignSettings(baselines=("lqg",)))
+    with pytest.raises(ValueError, match=r"--baselines 'mpc:horizn=5': controller 'mpc' has no option "
+                                         r"'horizn'; options are \['horizon'"):
+        campaign_specs(CampaignSettings(baselines=("mpc:horizn=5",)))
+    with pytest.raises(ValueError, match=r"--baselines lists \['lqr'\] more than once"):
+        CampaignSettings(baselines=("lqr", "pid", "lqr"))
+
+
+def test_bad_baseline_names_fail_before_anything_is_written(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "rq"
+    assert main(["reproduce", "--quick", "--baselines", "lqr", "lqg", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "unknown controller 'lqg'" in err and "['pid', 'pid-tuned', 'lqr', 'mpc']" in err
+    assert not out.exists()
+
+
+def test_the_recorded_command_names_baselines_other_than_the_default(monkeypatch) -> None:
+    import uuvrl.experiments.campaign as campaign
+
+    ran: list[tuple[CampaignSettings, str]] = []
+
+    def record(settings, out, workers, backend, address, command):  # type: ignore[no-untyped-def]
+        ran.append((settings, command))
+        return {"ok": 1, "failed": 0, "skipped": 0}
+
+    monkeypatch.setattr(campaign, "run_campaign", record)
+    assert main(["reproduce", "--quick", "--baselines", "mpc", "lqr:x_max=[1,2]", "--out", "o"]) == 0
+    assert main(["reproduce", "--quick", "--baselines", "mpc", "lqr", "pid-tuned", "pid", "--out", "o"]) == 0
+    (custom, cmd), (default, default_cmd) = ran
+    assert custom.baselines == ("pid", "mpc", "lqr:x_max=[1,2]")
+    assert " --baselines pid mpc 'lqr:x_max=[1,2]' --out o" in cmd  # the PID that ran, shell-quoted
+    assert set(default.baselines) == set(BASELINES) and "--baselines" not in default_cmd
+
+
+def test_campaign_folders_from_before_baselines_read_back_as_the_pid_only(tmp_path: Path) -> None:
+    from uuvrl.experiments.campaign import settings_of
+
+    old = CampaignSettings(seeds=2).to_dict()
+    assert old.pop("baselines") == list(BASELINES)
+    (tmp_path / "campaign.json").write_text(json.dumps({"settings": old, "command": "uuvrl reproduce"}))
+    settings, command = settings_of(tmp_path)
+    assert settings.baselines == ("pid",) and settings.seeds == 2 and command == "uuvrl reproduce"
+    new = CampaignSettings(baselines=("lqr",))
+    assert CampaignSettings.from_dict(new.to_dict()) == new
+
+
 def _claims(out: Path) -> list[dict]:
     return json.loads((out / "claims.json").read_text())
 
 
 def test_quick_campaign_end_to_end_resumes_and_re_renders(tmp_path: Path, capsys) -> None:
     out = tmp_path / "rq"
-    assert main(["reproduce", "--quick", "--seeds", "2", "--workers", "2", "--out", str(out)]) == 0
+    argv = ["reproduce", "--quick", "--seeds", "2", "--workers", "2", "--baselines", "lqr",
+            "--out", str(out)]
+    assert main(argv) == 0
     report = (out / "REPORT.md").read_text()
     assert "Quick run" in report and "uuvrl reproduce --quick --seeds 2" in report
+    assert "--baselines pid lqr" in report and "2 PID + 2 other baseline ok" in report
     assert "torch" in report and "CPUs" in report  # version and machine
     for claim in ("settles depth faster", "no depth overshoot", "depth error under current",
                   "attitude (mean of roll, pitch) error under current", "thruster 4 at 50 %",
@@ -76,13 +139,24 @@ def test_quick_campaign_end_to_end_resumes_and_re_renders(tmp_path: Path, capsys
         assert heading in report, heading
     with (out / "results.csv").open(newline="") as fh:
         rows = list(csv.DictReader(fh))
-    assert len(rows) == (12 + 2) * 3 and {r["status"] for r in rows} == {"ok"}
+    assert len(rows) == (12 + 4) * 3 and {r["status"] for r in rows} == {"ok"}
     assert {r["algo.name"] for r in rows if r["kind"] == "train"} == {"il-td3", "td3", "ddpg"}
     tables = json.loads((out / "tables.json").read_text())
     il_err = next(e for e in tables["task1"]["errors"] if e["algorithm"] == "il-td3"
                   and e["scenario"] == "task1-current" and e["channel"] == "z")
     assert len(il_err["values"]) == 2  # per-seed raw values behind every interval
     assert il_err["mae"]["iqm"] == pytest.approx(sum(il_err["values"]) / 2)  # two seeds: the mean
+    # the LQR beside the PID in the per-scenario tables, with its own numbers in tables.json
+    for heading in ("| scenario | channel | PID | LQR, vs PID | IL-TD3 |",
+                    "| scenario | PID [N] | LQR [N], vs PID | IL-TD3 [N] |",
+                    "| PID settling / overshoot | LQR settling / overshoot | IL-TD3 settling"):
+        assert heading in report, heading
+    lqr = {b["scenario"]: b for b in tables["task1"]["baselines"]}
+    assert set(lqr) == {"task1-normal", "task1-current", "task1-fault"}
+    stored = {c: json.loads((out / "runs" / f"task1_{c}" / "result.json").read_text())["scenarios"]
+              ["task1-current"]["channels"]["z"]["mae_window"] for c in ("lqr", "pid")}
+    assert lqr["task1-current"]["mae"]["z"] == stored["lqr"] and f"| {stored['lqr']:.4g} m (" in report
+    assert lqr["task1-current"]["mae_vs_pid"]["z"] == pytest.approx(stored["lqr"] / stored["pid"] - 1)
     assert "Diverged seeds (depth error > 0.5 m" in report
     for task in ("task1", "task2"):
         div = {d["algorithm"]: d for d in tables[task]["diverged"]}
@@ -100,9 +174,9 @@ def test_quick_campaign_end_to_end_resumes_and_re_renders(tmp_path: Path, capsys
     # a crash: one run lost its result and its exported policy; the rest is complete
     for f in ("result.json", "actor.onnx", "actor.safetensors", "policy.json"):
         (run / f).unlink()
-    assert main(["reproduce", "--quick", "--seeds", "2", "--workers", "2", "--out", str(out)]) == 0
+    assert main(argv) == 0
     summary = json.loads((out / "summary.json").read_text())
-    assert (summary["ok"], summary["skipped"], summary["failed"]) == (14, 13, 0)
+    assert (summary["ok"], summary["skipped"], summary["failed"]) == (16, 15, 0)
     after = json.loads((run / "result.json").read_text())
     assert after["resumed_from_episode"] is None and "seed_batch" not in after  # alone, from scratch
     for sc, metrics in before["scenarios"].items():  # the same learner, up to batched rounding
@@ -124,7 +198,7 @@ def test_quick_campaign_end_to_end_resumes_and_re_renders(tmp_path: Path, capsys
     assert _claims(exp) == _claims(out)
     assert json.loads((exp / "tables.json").read_text()) == json.loads((out / "tables.json").read_text())
     assert not list(exp.rglob("checkpoint*")) and not list(exp.rglob("timeseries.csv"))
-    assert len(list(exp.rglob("timeseries.csv.gz"))) == 14 * 3
+    assert len(list(exp.rglob("timeseries.csv.gz"))) == 16 * 3
     assert sorted(p.parent.name for p in exp.rglob("actor.onnx")) == [
         f"task{t}_algorithm-il-td3_seed-{k}" for t in (1, 2) for k in (0, 1)]
     assert main(["report", str(out), "--export", str(out)]) == 2
@@ -160,18 +234,57 @@ def test_campaigns_find_each_learner_s_preset_in_the_registry() -> None:
     assert [s.config().algo.name for s in specs if s.kind == "train"] == ["residual-td3"]
 
 
-def _fake_campaign(errors: dict[str, list[float]], pid: float):  # type: ignore[no-untyped-def]
-    """A campaign of one task and algorithm whose seeds have the given depth errors per scenario."""
+def _fake_campaign(errors: dict[str, list[float]], pid: float,  # type: ignore[no-untyped-def]
+                   baselines: dict[str, tuple[float, float]] | None = None):
+    """A campaign of one task and algorithm whose seeds have the given depth errors per scenario;
+    ``baselines``: controller -> (depth error, usage) on every scenario, beside the PID's."""
     from uuvrl.experiments.report import CampaignData
 
-    def metrics(err: float) -> dict:
-        return {"channels": {"z": {"mae_window": err, "overshoot": 0.0}}, "thruster_usage_n": 100.0}
+    def metrics(err: float, usage: float = 100.0) -> dict:
+        return {"channels": {"z": {"mae_window": err, "overshoot": 0.0}}, "thruster_usage_n": usage}
 
     n = len(next(iter(errors.values())))
     runs = [{"run_id": f"s{k}", "params": {"seed": k},
              "scenarios": {sc: metrics(v[k]) for sc, v in errors.items()}} for k in range(n)]
     pid_run = {"run_id": "pid", "scenarios": {sc: metrics(pid) for sc in errors}}
-    return CampaignData(Path("."), {"task2": {"td3": runs}}, {"task2": pid_run}, [])
+    others = {c: {"run_id": c, "label": c.upper(), "scenarios": {sc: metrics(*v) for sc in errors}}
+              for c, v in (baselines or {}).items()}
+    return CampaignData(Path("."), {"task2": {"td3": runs}}, {"task2": pid_run}, [],
+                        {"task2": others} if others else {})
+
+
+def test_tables_show_each_baseline_beside_the_pid_and_compare_with_the_pid_only() -> None:
+    from uuvrl.experiments.campaign_tables import baseline_values, error_table, usage_table
+
+    scen = ("task2-normal", "task2-current", "task2-fault")
+    seeds = [0.3, 0.1, 0.2]
+    plain = _fake_campaign({sc: seeds for sc in scen}, 0.2)
+    with_lqr = _fake_campaign({sc: seeds for sc in scen}, 0.2, {"lqr": (0.05, 130.0)})
+    lines, raw = error_table(with_lqr, "task2")
+    assert lines[0] == "| scenario | channel | PID | LQR, vs PID | TD3 | change vs PID |"
+    assert lines[2].startswith("| task2-normal | z | 0.2 m | 0.05 m (-75%) | 0.2 [")
+    assert raw == error_table(plain, "task2")[1]  # the learners' numbers are as without the LQR
+    u_lines, _ = usage_table(with_lqr, "task2")
+    assert u_lines[0].startswith("| scenario | PID [N] | LQR [N], vs PID | TD3 [N] |")
+    assert u_lines[2].startswith("| task2-normal | 100.0 | 130.0 (+30%) | 100 [")
+    # without other baselines the tables are those of every campaign before them
+    assert error_table(plain, "task2")[0][0] == "| scenario | channel | PID | TD3 | change vs PID |"
+    assert usage_table(plain, "task2")[0][0] == "| scenario | PID [N] | TD3 [N] | vs PID |"
+    assert baseline_values(plain, "task2") == []
+
+
+def test_a_campaign_folder_files_each_evaluation_run_under_its_controller(tmp_path: Path) -> None:
+    from uuvrl.experiments.campaign_tables import load_campaign
+
+    for run_id, controller in (("task2_mpc", "mpc"), ("task2_pid", "pid"), ("task2_lqr", "lqr"),
+                               ("task2_pid-tuned", "pid-tuned")):
+        (tmp_path / "runs" / run_id).mkdir(parents=True)
+        (tmp_path / "runs" / run_id / "result.json").write_text(json.dumps(
+            {"run_id": run_id, "kind": "evaluate", "task": "task2", "status": "ok",
+             "params": {"controller": controller, "task": "task2"}, "scenarios": {}}))
+    data = load_campaign(tmp_path)
+    assert data.pid["task2"]["run_id"] == "task2_pid"
+    assert list(data.baselines["task2"]) == ["pid-tuned", "lqr", "mpc"]  # the report's order
 
 
 def test_error_table_shows_the_iqm_its_interval_and_every_seed_in_bold_when_diverged() -> None:

@@ -1,11 +1,14 @@
-"""``uuvrl reproduce [--quick] [--seeds N] [--tasks ...] [--out DIR]``: the paper's campaign."""
+"""``uuvrl reproduce [--quick] [--seeds N] [--tasks ...] [--baselines ...] [--out DIR]``: the
+paper's campaign, with the classical baselines beside the paper's PID."""
 
 from __future__ import annotations
 
 import argparse
+import shlex
 from pathlib import Path
 
-HELP = "train IL-TD3, TD3, DDPG over seeds, evaluate them and the PID, and write REPORT.md (resumable)"
+HELP = ("train IL-TD3, TD3, DDPG over seeds, evaluate them, the PID and the classical baselines, and "
+        "write REPORT.md (resumable)")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -20,6 +23,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--algorithms", nargs="+", default=list(ALGORITHMS), metavar="ALGO",
                    help=f"registered learners (uuvrl train --learners; default the paper's "
                         f"{', '.join(ALGORITHMS)})")
+    from uuvrl.controllers.registry import controller_names
+    from uuvrl.experiments.campaign import BASELINES
+
+    p.add_argument("--baselines", nargs="+", default=list(BASELINES), metavar="NAME",
+                   help=f"controllers evaluated without training beside the learners: "
+                        f"{', '.join(controller_names())}, each NAME or NAME:KEY=VALUE,... as in "
+                        f"uuvrl evaluate (default {' '.join(BASELINES)}); the paper's PID is "
+                        "always added, as the report's claims compare with it")
     p.add_argument("--episodes", type=int, default=None,
                    help="override train.episodes (default: the presets' 400 / 200; quick 12)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
@@ -35,12 +46,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from uuvrl.experiments.campaign import ALGORITHMS, CampaignSettings, run_campaign, tasks_arg
+    from uuvrl.experiments.campaign import (
+        ALGORITHMS,
+        BASELINES,
+        CampaignSettings,
+        run_campaign,
+        tasks_arg,
+    )
     from uuvrl.learning.config import parse_override
 
     seeds = args.seeds if args.seeds is not None else (2 if args.quick else 5)
+    # a bad --tasks, --algorithms or --baselines value is refused here, before anything is written
     settings = CampaignSettings(seeds=seeds, tasks=tasks_arg(args.tasks), quick=args.quick,
-                                algorithms=tuple(args.algorithms),
+                                algorithms=tuple(args.algorithms), baselines=tuple(args.baselines),
                                 episodes=args.episodes, batch_seeds=args.batch_seeds,
                                 overrides=tuple(parse_override(o) for o in args.overrides))
     out = args.out or Path("out/reproduce-quick" if args.quick else "out/reproduce")
@@ -48,6 +66,8 @@ def run(args: argparse.Namespace) -> int:
            f"{' '.join(settings.tasks)}"
            + ("" if set(settings.algorithms) == set(ALGORITHMS)
               else f" --algorithms {' '.join(settings.algorithms)}")
+           + ("" if set(settings.baselines) == set(BASELINES)
+              else f" --baselines {' '.join(shlex.quote(b) for b in settings.baselines)}")
            + (f" --episodes {args.episodes}" if args.episodes else "")
            + "".join(f" --set {o}" for o in args.overrides)
            + ("" if args.batch_seeds else " --no-batch-seeds") + f" --out {out}")

@@ -1,19 +1,22 @@
-"""The paper's campaign on the sweep machinery: IL-TD3, TD3 and DDPG x tasks x seeds, plus the PID.
+"""The paper's campaign on the sweep machinery: IL-TD3, TD3 and DDPG x tasks x seeds, plus the
+classical baselines (the paper's PID, and by default the tuned PID, LQR and MPC).
 
 :func:`campaign_specs` builds the runs: for each task, the preset of each learner
 (``LearnerSpec.presets``: ``configs/paper/TASK-ALGO.yaml`` for the paper's three) over ``seeds``
 seeds (``train.seed`` 0..N-1), each evaluated on the task's three paper scenarios (normal, current,
-fault), and one PID run per task on the same scenarios. With ``batch_seeds`` (the default) each
-(task, algorithm)'s seeds train together as one seed batch in one process. :func:`run_campaign` runs
-them with :func:`uuvrl.experiments.sweep.run_sweep` (so finished runs are skipped and interrupted
-ones resume: single runs from their checkpoints, seed batches from the start) and renders the report
-(:mod:`uuvrl.experiments.report`). ``quick`` shrinks everything (40-step episodes, 12 episodes,
-32-unit networks) so that the whole pipeline runs in a minute or two: its numbers test the
-machinery, not the paper.
+fault), and one evaluation run per (baseline, task) on the same scenarios (``settings.baselines``,
+the paper's PID always among them: :mod:`uuvrl.experiments.campaign_file`). With ``batch_seeds``
+(the default) each (task, algorithm)'s seeds train together as one seed batch in one process.
+:func:`run_campaign` runs them with :func:`uuvrl.experiments.sweep.run_sweep` (so finished runs
+are skipped and interrupted ones resume: single runs from their checkpoints, seed batches from the
+start) and renders the report (:mod:`uuvrl.experiments.report`). ``quick`` shrinks everything
+(40-step episodes, 12 episodes, 32-unit networks) so that the whole pipeline runs in a minute or
+two: its numbers test the machinery, not the paper.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -21,6 +24,7 @@ from typing import Any
 
 from uuvrl.experiments.campaign_file import (
     ALGORITHMS,
+    BASELINES,
     CAMPAIGN_FILE,
     TASK_SCENARIOS,
     CampaignSettings,
@@ -64,8 +68,31 @@ def preset_for(algo: str, task: str) -> Path:
     raise ValueError(f"learner {algo!r} has no preset for {task} (its presets: {list(presets)})")
 
 
+def baseline_label(spec: str) -> str:
+    """The display name of a ``--baselines`` spec, which is checked here: the registry's label
+    (``lqr`` -> ``LQR``, ``mpc:fault_aware=true`` -> ``MPC (fault-aware)``), any other options
+    spelled out (``MPC (horizon=10)``) so that two variants of one controller stay apart. A name
+    the registry does not know, or an option its controller does not have, is refused with the
+    choices."""
+    from uuvrl.controllers import registry
+
+    if not registry.is_controller_spec(spec):
+        raise ValueError(f"--baselines {spec!r}: unknown controller {spec.partition(':')[0]!r}; "
+                         f"choose from {registry.controller_names()} (NAME or NAME:KEY=VALUE,...)")
+    try:
+        entry, options = registry.parse_spec(spec)
+    except ValueError as err:
+        raise ValueError(f"--baselines {spec!r}: {err}") from None
+    if set(options) <= {"fault_aware"}:
+        return registry.spec_label(spec)
+    return f"{entry.label} ({spec.partition(':')[2]})"
+
+
 def campaign_specs(settings: CampaignSettings) -> list[RunSpec]:
-    """Every run of the campaign (see the module docstring), training runs first."""
+    """Every run of the campaign (see the module docstring), training runs first. Every value is
+    checked before a run is planned: the baselines by the controller registry, each training
+    config as resolved (a bad ``--set`` key)."""
+    labels = {ctrl: baseline_label(ctrl) for ctrl in settings.baselines}
     fixed: dict[str, Any] = {"train.progress_bar": False}
     if settings.quick:
         fixed.update(QUICK_OVERRIDES)
@@ -87,7 +114,14 @@ def campaign_specs(settings: CampaignSettings) -> list[RunSpec]:
                 spec.config()  # validate now: a bad --set fails before anything runs
                 specs.append(spec)
     for task in settings.tasks:
-        specs.append(baseline_spec("pid", task, TASK_SCENARIOS[task], settings.eval_episodes))
+        for ctrl in settings.baselines:
+            spec = baseline_spec(ctrl, task, TASK_SCENARIOS[task], settings.eval_episodes)
+            specs.append(dataclasses.replace(spec, label=labels[ctrl]))
+    ids = [s.run_id for s in specs]
+    same = sorted({r for r in ids if ids.count(r) > 1})
+    if same:  # two option spellings of one controller that slug to one folder name
+        raise ValueError(f"--baselines {list(settings.baselines)} give the run id(s) {same} twice; "
+                         "keep one of each")
     return specs
 
 
@@ -97,9 +131,9 @@ def run_campaign(settings: CampaignSettings, out_dir: str | Path, workers: int |
     """Run (or resume) the campaign into ``out_dir`` and render ``REPORT.md``; returns the summary."""
     from uuvrl.experiments.report import render_campaign_report  # planning a campaign needs no report
 
+    specs = campaign_specs(settings)  # a bad value fails here, before the folder exists
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    specs = campaign_specs(settings)
     cmd = command or " ".join(["uuvrl", *sys.argv[1:]])
     write_json(out / CAMPAIGN_FILE, campaign_record(settings, cmd))
     _, summary = run_sweep(specs, out, backend, workers, address,
@@ -114,7 +148,7 @@ def tasks_arg(values: Sequence[str]) -> tuple[str, ...]:
 
 
 __all__ = [
-    "ALGORITHMS", "CAMPAIGN_FILE", "QUICK_OVERRIDES", "TASK_SCENARIOS",
-    "CampaignSettings", "campaign_specs", "configs_dir", "preset_for",
+    "ALGORITHMS", "BASELINES", "CAMPAIGN_FILE", "QUICK_OVERRIDES", "TASK_SCENARIOS",
+    "CampaignSettings", "baseline_label", "campaign_specs", "configs_dir", "preset_for",
     "run_campaign", "settings_of", "tasks_arg",
 ]

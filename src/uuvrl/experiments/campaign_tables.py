@@ -6,6 +6,13 @@ lines of one table of ``REPORT.md`` and its numbers for ``tables.json``. Aggrega
 are IQMs with 95 % bootstrap intervals (:mod:`uuvrl.experiments.stats`), every cell followed
 by each seed's value; a seed whose depth error on a scenario exceeds :data:`DIVERGED_M` has
 diverged (:func:`diverged_seeds`).
+
+The classical baselines other than the paper's PID (``CampaignData.baselines``: tuned PID, LQR,
+MPC) are one deterministic run each, so they get a plain value, not an interval: a column each
+beside the PID's in the error, usage and settling tables, with their change vs the paper's PID,
+and their numbers in :func:`baseline_values`. Every "vs PID" in these tables, and every claim,
+is against the paper's PID (``CampaignData.pid``) alone. A campaign without other baselines
+gets no baseline columns (and no ``baselines`` in ``tables.json``).
 """
 
 from __future__ import annotations
@@ -18,7 +25,13 @@ from typing import Any
 
 import numpy as np
 
-from uuvrl.experiments.campaign_file import TASK_SCENARIOS, algorithm_label, report_order
+from uuvrl.experiments.campaign_file import (
+    PAPER_BASELINE,
+    TASK_SCENARIOS,
+    algorithm_label,
+    baseline_order,
+    report_order,
+)
 from uuvrl.experiments.metrics import CLAIM_BANDS, channel_settling_time
 from uuvrl.experiments.stats import IQMInterval, block_means, convergence_episode, iqm_interval, seed_iqm
 from uuvrl.experiments.sweep import RUNS_DIR, collect_results
@@ -38,12 +51,14 @@ def read_progress_csv(path: Path) -> dict[str, np.ndarray]:
 # ---- campaign data ---------------------------------------------------------------------------
 @dataclass(frozen=True)
 class CampaignData:
-    """A campaign folder's results: ``train[task][algo]`` = results sorted by seed, ``pid[task]``."""
+    """A campaign folder's results: ``train[task][algo]`` = results sorted by seed, ``pid[task]``
+    = the paper's PID, ``baselines[task][spec]`` = every other baseline (``lqr``, ...)."""
 
     out: Path
     train: Mapping[str, Mapping[str, Sequence[Mapping[str, Any]]]]
     pid: Mapping[str, Mapping[str, Any]]
     failed: Sequence[Mapping[str, Any]]
+    baselines: Mapping[str, Mapping[str, Mapping[str, Any]]] = field(default_factory=dict)
     _progress: dict[str, dict[str, np.ndarray]] = field(default_factory=dict, repr=False, compare=False)
 
     def progress(self, res: Mapping[str, Any]) -> dict[str, np.ndarray]:
@@ -67,10 +82,19 @@ class CampaignData:
                 if scenario in r.get("scenarios", {})]
 
     def pid_metric(self, task: str, scenario: str, get: Callable[[Mapping[str, Any]], float]) -> float:
-        r = self.pid.get(task)
-        if r is None or scenario not in r.get("scenarios", {}):
-            return math.nan
-        return _num(get(r["scenarios"][scenario]))
+        return _run_metric(self.pid.get(task), scenario, get)
+
+    def baseline_metric(self, task: str, spec: str, scenario: str,
+                        get: Callable[[Mapping[str, Any]], float]) -> float:
+        """``get(metrics)`` of the baseline ``spec`` (not the paper's PID) on ``scenario``."""
+        return _run_metric(self.baselines.get(task, {}).get(spec), scenario, get)
+
+
+def _run_metric(r: Mapping[str, Any] | None, scenario: str,
+                get: Callable[[Mapping[str, Any]], float]) -> float:
+    if r is None or scenario not in r.get("scenarios", {}):
+        return math.nan
+    return _num(get(r["scenarios"][scenario]))
 
 
 def _num(v: Any) -> float:
@@ -81,6 +105,7 @@ def load_campaign(out_dir: str | Path) -> CampaignData:
     out = Path(out_dir)
     train: dict[str, dict[str, list[dict[str, Any]]]] = {}
     pid: dict[str, dict[str, Any]] = {}
+    baselines: dict[str, dict[str, dict[str, Any]]] = {}
     failed = []
     for r in collect_results(out):
         if r.get("status") != "ok":
@@ -90,12 +115,15 @@ def load_campaign(out_dir: str | Path) -> CampaignData:
         if r.get("kind") == "train":
             algo = params.get("algorithm") or r["config"]["algo"]["name"]
             train.setdefault(r["task"], {}).setdefault(algo, []).append(r)
-        elif params.get("controller") == "pid":
+        elif params.get("controller") == PAPER_BASELINE:
             pid[r["task"]] = r
+        elif params.get("controller"):
+            baselines.setdefault(r["task"], {})[params["controller"]] = r
     for by_algo in train.values():
         for rs in by_algo.values():
             rs.sort(key=lambda r: r["params"].get("seed", 0))
-    return CampaignData(out, train, pid, failed)
+    ordered = {t: {b: by[b] for b in baseline_order(list(by))} for t, by in baselines.items()}
+    return CampaignData(out, train, pid, failed, ordered)
 
 
 def _mae(ch: str) -> Callable[[Mapping[str, Any]], float]:
@@ -124,6 +152,31 @@ def _algos(data: CampaignData, task: str) -> list[str]:
 
 def _label(algo: str) -> str:
     return algorithm_label(algo)
+
+
+def _baselines(data: CampaignData, task: str) -> list[str]:
+    """The task's baselines besides the paper's PID, in the report's order."""
+    return list(data.baselines.get(task, {}))
+
+
+def _vs(value: float, pid: float) -> float:
+    """One run's change vs the PID, ``value / pid - 1`` (NaN where the PID's value is 0 or NaN)."""
+    return value / pid - 1 if pid else math.nan
+
+
+def _baseline_label(data: CampaignData, task: str, spec: str) -> str:
+    """A baseline's display name, as its run recorded it (``LQR``; the spec itself without one)."""
+    return str(data.baselines[task][spec].get("label") or spec)
+
+
+def _baseline_labels(data: CampaignData, task: str) -> list[str]:
+    return [_baseline_label(data, task, b) for b in _baselines(data, task)]
+
+
+def _change(value: float, pid: float) -> str:
+    """:func:`_vs` as a cell, e.g. ``-97%``."""
+    change = _vs(value, pid)
+    return f"{change:+.0%}" if math.isfinite(change) else "n/a"
 
 
 def settling_from_series(path: Path, channel: str, band: float) -> float | None:
@@ -157,19 +210,24 @@ def reward_blocks_table(data: CampaignData, task: str, block: int) -> tuple[list
 
 
 def error_table(data: CampaignData, task: str) -> tuple[list[str], list[dict[str, Any]]]:
-    """Tracking error (window MAE) per scenario and channel: PID, each algorithm (IQM over
-    seeds, bootstrap interval, every seed; depth errors above :data:`DIVERGED_M` in bold) and its
-    change vs PID (``err / err_PID - 1`` per seed, IQM and interval)."""
-    algos = _algos(data, task)
-    lines = ["| scenario | channel | PID | " + " | ".join(f"{_label(a)} | change vs PID" for a in algos)
-             + " |",
-             "|---" * (3 + 2 * len(algos)) + "|"]
+    """Tracking error (window MAE) per scenario and channel: PID, each other baseline (its one
+    run's error and change vs PID), each algorithm (IQM over seeds, bootstrap interval, every
+    seed; depth errors above :data:`DIVERGED_M` in bold) and its change vs PID
+    (``err / err_PID - 1`` per seed, IQM and interval)."""
+    algos, bases = _algos(data, task), _baselines(data, task)
+    lines = ["| scenario | channel | PID | "
+             + "".join(f"{n}, vs PID | " for n in _baseline_labels(data, task))
+             + " | ".join(f"{_label(a)} | change vs PID" for a in algos) + " |",
+             "|---" * (3 + len(bases) + 2 * len(algos)) + "|"]
     raw = []
     for sc in _scenarios_of(data, task):
         chans = _channels(data, task, sc)
         for ch in chans:
             pid = data.pid_metric(task, sc, _mae(ch))
             cells = [f"{pid:.4g} {UNITS[ch]}"]
+            for b in bases:
+                v = data.baseline_metric(task, b, sc, _mae(ch))
+                cells.append(f"{v:.4g} {UNITS[ch]} ({_change(v, pid)})")
             for a in algos:
                 vals = data.metric(task, a, sc, _mae(ch))
                 text, iv = _cell(vals, 3, UNITS[ch], DIVERGED_M if ch == "z" else None)
@@ -208,15 +266,20 @@ def _cell(values: Sequence[float], digits: int = 3, unit: str = "", flag_above: 
 
 
 def usage_table(data: CampaignData, task: str) -> tuple[list[str], list[dict[str, Any]]]:
-    """Mean sum |F| per scenario (N): PID, each algorithm (IQM, interval, every seed) and the
-    change vs PID (``usage / usage_PID - 1`` per seed, IQM and interval)."""
-    algos = _algos(data, task)
-    lines = ["| scenario | PID [N] | " + " | ".join(f"{_label(a)} [N] | vs PID" for a in algos) + " |",
-             "|---" * (2 + 2 * len(algos)) + "|"]
+    """Mean sum |F| per scenario (N): PID, each other baseline (its run's usage and change vs
+    PID), each algorithm (IQM, interval, every seed) and the change vs PID
+    (``usage / usage_PID - 1`` per seed, IQM and interval)."""
+    algos, bases = _algos(data, task), _baselines(data, task)
+    lines = ["| scenario | PID [N] | " + "".join(f"{n} [N], vs PID | " for n in _baseline_labels(data, task))
+             + " | ".join(f"{_label(a)} [N] | vs PID" for a in algos) + " |",
+             "|---" * (2 + len(bases) + 2 * len(algos)) + "|"]
     raw = []
     for sc in _scenarios_of(data, task):
         pid = data.pid_metric(task, sc, _usage)
         cells = [f"{pid:.1f}"]
+        for b in bases:
+            v = data.baseline_metric(task, b, sc, _usage)
+            cells.append(f"{v:.1f} ({_change(v, pid)})")
         for a in algos:
             vals = data.metric(task, a, sc, _usage)
             text, iv = _cell(vals, 3)
@@ -230,19 +293,24 @@ def usage_table(data: CampaignData, task: str) -> tuple[list[str], list[dict[str
 
 def settling_table(data: CampaignData, task: str) -> tuple[list[str], list[dict[str, Any]]]:
     """Settling time (bands :data:`uuvrl.experiments.metrics.CLAIM_BANDS`; IQM over the seeds
-    that settle) and overshoot (IQM over seeds) per scenario and channel, every seed's value."""
-    algos = _algos(data, task)
+    that settle) and overshoot (IQM over seeds) per scenario and channel, every seed's value;
+    the PID's and each other baseline's from their one run."""
+    algos, bases = _algos(data, task), _baselines(data, task)
     lines = ["| scenario | channel | PID settling / overshoot | "
+             + "".join(f"{n} settling / overshoot | " for n in _baseline_labels(data, task))
              + " | ".join(f"{_label(a)} settling (settled/seeds) / overshoot" for a in algos) + " |",
-             "|---" * (3 + len(algos)) + "|"]
+             "|---" * (3 + len(bases) + len(algos)) + "|"]
     raw = []
     for sc in _scenarios_of(data, task):
         for ch in _channels(data, task, sc):
             band = CLAIM_BANDS[ch]
-            pid_r = data.pid.get(task)
-            pid_ts = settling_from_series(data.timeseries(pid_r, sc), ch, band) if pid_r else None
+            pid_ts = _run_settling(data, data.pid.get(task), sc, ch)
             pid_os = data.pid_metric(task, sc, _overshoot(ch))
             cells = [f"{_fmt_s(pid_ts)} / {pid_os:.3g} {UNITS[ch]}"]
+            for b in bases:
+                b_ts = _run_settling(data, data.baselines[task][b], sc, ch)
+                b_os = data.baseline_metric(task, b, sc, _overshoot(ch))
+                cells.append(f"{_fmt_s(b_ts)} / {b_os:.3g} {UNITS[ch]}")
             for a in algos:
                 rs = data.train[task][a]
                 ts = [settling_from_series(data.timeseries(r, sc), ch, band) for r in rs]
@@ -257,6 +325,35 @@ def settling_table(data: CampaignData, task: str) -> tuple[list[str], list[dict[
                             "pid_overshoot": pid_os})
             lines.append(f"| {sc} | {ch} | {' | '.join(cells)} |")
     return lines, raw
+
+
+def _run_settling(data: CampaignData, r: Mapping[str, Any] | None, scenario: str, channel: str
+                  ) -> float | None:
+    """Settling time of one run (the PID's, a baseline's) on ``scenario``; None without the run."""
+    if r is None:
+        return None
+    return settling_from_series(data.timeseries(r, scenario), channel, CLAIM_BANDS[channel])
+
+
+def baseline_values(data: CampaignData, task: str) -> list[dict[str, Any]]:
+    """``tables.json``'s numbers of the baselines besides the paper's PID: per scenario and
+    baseline, each channel's error, settling time and overshoot, the thruster usage, and the
+    error's and usage's change vs the paper's PID (``value / value_PID - 1``)."""
+    raw = []
+    for b in _baselines(data, task):
+        for sc in _scenarios_of(data, task):
+            chans = _channels(data, task, sc)
+            mae = {ch: data.baseline_metric(task, b, sc, _mae(ch)) for ch in chans}
+            usage = data.baseline_metric(task, b, sc, _usage)
+            pid_usage = data.pid_metric(task, sc, _usage)
+            raw.append({
+                "task": task, "scenario": sc, "controller": b, "label": _baseline_label(data, task, b),
+                "mae": mae,
+                "mae_vs_pid": {ch: _vs(v, data.pid_metric(task, sc, _mae(ch))) for ch, v in mae.items()},
+                "settling_s": {ch: _run_settling(data, data.baselines[task][b], sc, ch) for ch in chans},
+                "overshoot": {ch: data.baseline_metric(task, b, sc, _overshoot(ch)) for ch in chans},
+                "usage": usage, "usage_vs_pid": _vs(usage, pid_usage)})
+    return raw
 
 
 def diverged_seeds(data: CampaignData, task: str, algo: str, scenario: str) -> list[int]:

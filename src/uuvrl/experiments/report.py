@@ -9,6 +9,12 @@
   change vs PID, thruster usage, settling and overshoot, convergence speed, the seeds that
   diverged, and each claim of the paper beside the measured value and a verdict.
 
+The campaign's classical baselines besides the paper's PID (tuned PID, LQR, MPC: ``uuvrl
+reproduce --baselines``) are columns beside the PID in the error, usage and settling tables; the
+claims, the divergence table and every "vs PID" compare with the paper's PID only, as the paper
+does. A campaign that ran the PID alone (as does every folder whose ``campaign.json`` has no
+``baselines`` key) gets no baseline columns: the PID-only report.
+
 Aggregates over seeds are IQMs with 95 % stratified-bootstrap intervals
 (:mod:`uuvrl.experiments.stats`), each cell followed by every seed's value; only the claims,
 set beside the paper's own means, are means with Student-t intervals.
@@ -33,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from uuvrl.experiments.campaign_file import CAMPAIGN_FILE, settings_of
+from uuvrl.experiments.campaign_file import CAMPAIGN_FILE, PAPER_BASELINE, settings_of
 from uuvrl.experiments.campaign_tables import (
     DIVERGED_M,
     UNITS,
@@ -47,6 +53,7 @@ from uuvrl.experiments.campaign_tables import (
     _overshoot,
     _scenarios_of,
     _usage,
+    baseline_values,
     convergence_table,
     divergence_table,
     error_table,
@@ -395,6 +402,8 @@ def render_campaign_report(out_dir: str | Path) -> Path:
                        default=0) for t, by in data.train.items()}
     shortest = min(episodes.values(), default=12)
     window = 10 if shortest >= 60 else max(2, shortest // 6)
+    others = [f"`{b}`" for b in settings.baselines if b != PAPER_BASELINE]
+    n_other = sum(len(by) for by in data.baselines.values())
     lines = ["# Reproduction report: IL-TD3 vs TD3, DDPG and PID", ""]
     if settings.quick:
         lines += ["> **Quick run** (`--quick`: tiny episodes, networks and run lengths). Its numbers test "
@@ -411,8 +420,12 @@ def render_campaign_report(out_dir: str | Path) -> Path:
                  + ", ".join(f"`{k}={v}`" for k, v in settings.overrides)] if settings.overrides else []),
               f"- seeds per algorithm: {settings.seeds}; tasks: {', '.join(settings.tasks)}; episodes: "
               + ", ".join(f"{t} {n}" for t, n in episodes.items()),
+              *([f"- classical baselines beside the paper's PID: {', '.join(others)} (docs/baselines.md); "
+                 "the claims compare with the paper's PID only"] if others else []),
               f"- runs: {sum(len(rs) for by in data.train.values() for rs in by.values())} training + "
-              f"{len(data.pid)} PID ok, {len(data.failed)} failed", ""]
+              f"{len(data.pid)} PID"
+              + (f" + {n_other} other baseline" if n_other else "")
+              + f" ok, {len(data.failed)} failed", ""]
     if data.failed:
         lines += ["**Failed runs** (rerun the same command to retry them):", ""]
         lines += [f"- {r['run_id']}: {r.get('error')}" for r in data.failed]
@@ -469,7 +482,10 @@ def render_campaign_report(out_dir: str | Path) -> Path:
                   f"![tracking error per seed, {task}]({err_fig})", "",
                   "IQM over seeds [95 % bootstrap interval], then every seed's value (seed order; depth "
                   f"errors above {DIVERGED_M} m in bold). Change vs PID: err / err_PID - 1 per seed, "
-                  "IQM [interval].", "", *e_lines, ""]
+                  "IQM [interval]."
+                  + (" The other baselines are one run each: their error, and its change vs the "
+                     "paper's PID in parentheses." if data.baselines.get(task) else ""),
+                  "", *e_lines, ""]
         u_lines, u_raw = usage_table(data, task)
         lines += ["### Thruster usage (mean Σ|F| per step)", "", *u_lines, ""]
         s_lines, s_raw = settling_table(data, task)
@@ -483,6 +499,8 @@ def render_campaign_report(out_dir: str | Path) -> Path:
         lines.append("")
         tables[task] = {"reward_blocks": t_raw, "errors": e_raw, "usage": u_raw, "settling": s_raw,
                         "convergence": c_raw, "block": block, "diverged": diverged[task]}
+        if data.baselines.get(task):
+            tables[task]["baselines"] = baseline_values(data, task)
     lines += ["## Raw results", "",
               "- `results.csv`: one row per run and scenario, every config field as a column;",
               "- `runs/RUN_ID/`: `config.yaml`, `progress.csv` (per episode), `result.json`, "

@@ -146,8 +146,12 @@ def run_id_for(params: Sequence[tuple[str, Any]], prefix: str = "") -> str:
 
 def baseline_spec(controller: str, task: str, scenarios: Sequence[str], episodes: int = 1,
                   seed: int = 0) -> RunSpec:
-    """A no-training run: evaluate a fixed controller (``pid``) on a task's scenarios."""
-    name = Path(controller).stem if controller != "pid" else "pid"
+    """A no-training run: evaluate a fixed controller (``pid``, ``lqr:fault_aware=true``, an
+    ``.onnx`` file, a run folder) on a task's scenarios. Its run id is ``TASK_`` and the
+    registered spec whole (so ``mpc:horizon=10.5`` keeps its ``.5``), or the file's stem."""
+    from uuvrl.controllers.registry import is_controller_spec
+
+    name = controller if is_controller_spec(controller) else Path(controller).stem
     return RunSpec(run_id=f"{task}_{slug(name)}", kind="evaluate", controller=controller,
                    scenarios=tuple(scenarios), eval_episodes=episodes, eval_seed=seed, task=task,
                    params=(("controller", controller), ("task", task)),
