@@ -330,3 +330,28 @@ def test_box_qp_reaches_the_minimum_of_scipy_bounded_least_squares(seed: int) ->
     at_bounds = np.sum((np.abs(ref - lb) < 1e-9) | (np.abs(ref - ub) < 1e-9))
     assert at_bounds >= 5  # the bounds matter in this problem
     np.testing.assert_allclose(x, ref, atol=1e-6)
+
+
+def test_learned_labels_tell_apart_runs_that_would_share_one(tmp_path: Path) -> None:
+    """Two runs of one task whose folders end in the same seed get their folder names (a shared
+    label would make one overwrite the other in the comparison); runs of different tasks, which
+    never meet on a scenario, keep the short label."""
+    from types import SimpleNamespace
+
+    from uuvrl.experiments.baselines import learned_labels
+
+    def run(path: str, task: str, label: str = "IL-TD3") -> SimpleNamespace:
+        folder = tmp_path / path
+        folder.mkdir(parents=True)
+        return SimpleNamespace(label=label, source=str(folder), task=task, policy=object())
+
+    loaded = [SimpleNamespace(label="PID", source="pid", task=None, policy=None),
+              run("bc-from-pid-seed-1", "depth-attitude"), run("bc-from-mpc-seed-1", "depth-attitude"),
+              run("paper/task2_algorithm-il-td3_seed-1", "depth-tracking"),
+              run("task1-val/seed-0", "depth-attitude", "Residual TD3"),
+              run("task2-val/seed-0", "depth-tracking", "Residual TD3")]
+    assert learned_labels(loaded) == {
+        1: "IL-TD3 (bc-from-pid-seed-1)", 2: "IL-TD3 (bc-from-mpc-seed-1)", 3: "IL-TD3 seed-1",
+        4: "Residual TD3 seed-0", 5: "Residual TD3 seed-0"}
+    clash = [run("a/seed-2", "depth-attitude"), run("b/seed-2", "depth-attitude")]
+    assert set(learned_labels(clash).values()) == {"IL-TD3 (a/seed-2)", "IL-TD3 (b/seed-2)"}

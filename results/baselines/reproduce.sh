@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Regenerate results/baselines/ (docs/baselines.md): the tuned PID's gains, the comparison of the
-# classical controllers (and the IL-TD3 actors of results/paper, the only learned actors committed)
+# classical controllers (and the committed IL-TD3 and residual-TD3 actors)
 # on the six paper scenarios,
 # and the compute per control step. One core (taskset), needs the baselines extra.
 set -euo pipefail
@@ -12,18 +12,28 @@ RUNS=results/paper/runs
 # 1. the tuned PID (writes src/uuvrl/data/pid_tuned.json, read by the 'pid-tuned' controller)
 taskset -c 1 "$UUVRL" tune-pid --trials 60 --seed 0 --scenarios 8
 # 2. the comparison: comparison.{json,md,png}, response_<scenario>.png
-taskset -c 1 "$UUVRL" baselines --out "$OUT" --learned "$RUNS"/task[12]_algorithm-il-td3_seed-[0-4]
+#    with the IL-TD3 actors of results/paper and the residual-TD3 actors of results/residual
+taskset -c 1 "$UUVRL" baselines --out "$OUT" --learned "$RUNS"/task1_algorithm-il-td3_seed-{0,1,2,3,4} \
+  "$RUNS"/task2_algorithm-il-td3_seed-{0,1,2,3,4} results/residual/task1-val/seed-{0,1,2,3,4} \
+  results/residual/task2-val/seed-{0,1,2,3,4}
 # 3. compute per control step on task 1, one core
 "$PY" benchmarks/controller_cost.py --cpu 1 --episodes 3 > "$OUT/controller_cost.md"
 "$PY" benchmarks/controller_cost.py --cpu 1 --episodes 1 --controllers mpc:solver=ipopt --onnx --no-header \
   >> "$OUT/controller_cost.md"
 # 4. behaviour cloning from the MPC against BC from the paper's PID: IL-TD3's imitation phase only
-#    (100 episodes, 59,401 expert steps, RL never starts since m_min = 60,000), task 1, seed 0
-for e in paper mpc; do
-  name=$([ "$e" = paper ] && echo bc-from-pid || echo bc-from-mpc)
-  taskset -c 1 "$UUVRL" train configs/paper/task1-il-td3.yaml --episodes 100 --set train.expert=$e \
-    --set train.progress_bar=false --set train.tensorboard=false --set train.checkpoint_every=0 \
-    --out "$OUT/bc-expert/$name"
+#    (100 episodes, 59,401 expert steps, RL never starts since m_min = 60,000), task 1, seeds 0-2
+#    (seed 0 writes bc-from-pid / bc-from-mpc, the folders of the first, one-seed measurement)
+SEEDS=${SEEDS:-3}
+runs=()
+for s in $(seq 0 $((SEEDS - 1))); do
+  for e in paper mpc; do
+    name=$([ "$e" = paper ] && echo bc-from-pid || echo bc-from-mpc)
+    [ "$s" = 0 ] || name="$name-seed-$s"
+    taskset -c 1 "$UUVRL" train configs/paper/task1-il-td3.yaml --episodes 100 --set train.expert=$e \
+      --set train.seed="$s" --set train.progress_bar=false --set train.tensorboard=false \
+      --set train.checkpoint_every=0 --out "$OUT/bc-expert/$name"
+    runs+=("$OUT/bc-expert/$name")
+  done
 done
 taskset -c 1 "$UUVRL" baselines --controllers pid mpc --scenarios task1-normal task1-current task1-fault \
-  --learned "$OUT/bc-expert/bc-from-pid" "$OUT/bc-expert/bc-from-mpc" --out "$OUT/bc-expert"
+  --learned "${runs[@]}" --out "$OUT/bc-expert"

@@ -37,10 +37,27 @@ def applies(spec: str, scenario: Any, task: str | None) -> bool:
     return task is None or task == scenario.task
 
 
-def learned_label(label: str, source: str) -> str:
-    """``IL-TD3 seed-3`` for a run folder named ``..._seed-3``, else ``IL-TD3 (folder)``."""
-    name = Path(source).name if Path(source).is_dir() else Path(source).parent.name
+def learned_label(label: str, source: str, long: bool = False) -> str:
+    """``IL-TD3 seed-3`` for a run folder named ``..._seed-3``, else ``IL-TD3 (folder)``; with
+    ``long`` always the folder (``IL-TD3 (bc-from-mpc-seed-1)``, ``Residual TD3 (task1-val/seed-0)``
+    for a folder named just ``seed-0``)."""
+    path = Path(source) if Path(source).is_dir() else Path(source).parent
+    name = path.name
+    if long:
+        return f"{label} ({path.parent.name}/{name})" if name.startswith("seed-") else f"{label} ({name})"
     return f"{label} {name[name.index('seed-'):]}" if "seed-" in name else f"{label} ({name})"
+
+
+def learned_labels(loaded: Sequence[Any]) -> dict[int, str]:
+    """Legend labels of the learned controllers among ``loaded`` (by position): the short
+    :func:`learned_label`, or the long one where two runs of the same task would share it."""
+    short = {i: learned_label(ld.label, ld.source) for i, ld in enumerate(loaded) if ld.policy is not None}
+    seen: dict[tuple[str, Any], int] = {}
+    for i, lb in short.items():
+        key = (lb, loaded[i].task)
+        seen[key] = seen.get(key, 0) + 1
+    return {i: learned_label(loaded[i].label, loaded[i].source, long=True)
+            if seen[(lb, loaded[i].task)] > 1 else lb for i, lb in short.items()}
 
 
 def run_comparison(
@@ -49,15 +66,16 @@ def run_comparison(
 ) -> tuple[dict[str, dict[str, Any]], dict[str, list[EpisodeRecord]]]:
     """``({scenario: {label: metrics}}, {scenario: [first record of each classical controller]})``."""
     loaded = [load_controller(s, backend=backend) for s in specs]  # type: ignore[arg-type]
+    labels = learned_labels(loaded)
     results: dict[str, dict[str, Any]] = {}
     shown: dict[str, list[EpisodeRecord]] = {}
     for name in scenarios:
         sc = load_scenario(name)
         results[sc.name], shown[sc.name] = {}, []
-        for spec, ld in zip(specs, loaded):
+        for i, (spec, ld) in enumerate(zip(specs, loaded)):
             if not applies(spec, sc, ld.task):
                 continue
-            label = ld.label if ld.policy is None else learned_label(ld.label, ld.source)
+            label = ld.label if ld.policy is None else labels[i]
             records, metrics = evaluate(ld, sc, episodes, seed, label)
             metrics["spec"] = spec
             metrics["policy_run"] = ld.policy is not None
