@@ -355,3 +355,13 @@ def test_learned_labels_tell_apart_runs_that_would_share_one(tmp_path: Path) -> 
         4: "Residual TD3 seed-0", 5: "Residual TD3 seed-0"}
     clash = [run("a/seed-2", "depth-attitude"), run("b/seed-2", "depth-attitude")]
     assert set(learned_labels(clash).values()) == {"IL-TD3 (a/seed-2)", "IL-TD3 (b/seed-2)"}
+
+
+def test_tuned_pid_refuses_a_vehicle_it_was_not_tuned_on() -> None:
+    """The committed gains are ODIN's; on the BlueROV2 they would be a silent wrong controller."""
+    from uuvrl.controllers.registry import build_controller
+    from uuvrl.vehicles import get_vehicle
+
+    with pytest.raises(ValueError, match=r"'pid-tuned' has gains tuned on \['odin'\].*bluerov2.*'lqr'"):
+        build_controller("pid-tuned", get_vehicle("bluerov2-heavy"), 0.1, "depth-attitude")
+    assert build_controller("pid-tuned", get_vehicle("odin"), 0.1, "depth-attitude") is not None

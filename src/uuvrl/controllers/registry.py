@@ -68,6 +68,8 @@ def _build_pid(vehicle: Vehicle, dt: float, task: str | None, action_thrusters: 
     return PIDController.paper(task, vehicle, dt, reading, action_thrusters, **opts)
 
 
+TUNED_VEHICLES = ("odin",)
+"""Vehicles the committed tuned gains were found on (``uuvrl tune-pid`` tunes ODIN)."""
 TUNED_FILE = "pid_tuned.json"
 """The tuned PID gains per task (``uuvrl/data/pid_tuned.json``, written by ``uuvrl tune-pid``)."""
 
@@ -94,6 +96,9 @@ def _build_pid_tuned(vehicle: Vehicle, dt: float, task: str | None,
                      **options: Any) -> Controller:
     if task is None:
         raise ValueError("controller 'pid-tuned' needs the task (depth-attitude or depth-tracking)")
+    if vehicle.name not in TUNED_VEHICLES:
+        raise ValueError(f"controller 'pid-tuned' has gains tuned on {list(TUNED_VEHICLES)} only, not on "
+                         f"vehicle {vehicle.name!r}; use 'pid', 'lqr' or 'mpc' there")
     gains = tuned_gains(task)
     base = {"depth": gains["depth"], "roll": gains["roll"], "pitch": gains["pitch"],
             "reading": gains.get("reading", "newton")}
