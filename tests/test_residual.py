@@ -258,11 +258,11 @@ def test_residual_on_another_base_starts_as_that_controller_and_evaluates_as_it(
     env = make_learner_env(cfg)
     plain = make_env(cfg)
     ref = controller_for_env(base, plain)
-    obs, info = env.reset(seed=3)
+    obs, _ = env.reset(seed=3)
     p_obs, p_info = plain.reset(seed=3)
     ref.reset(1)
     for _ in range(20):
-        obs, *_, info = env.step(np.zeros(4))
+        obs, *_ = env.step(np.zeros(4))
         a = ref.act(p_obs[None], batch_info(p_info))[0]
         p_obs, *_, p_info = plain.step(a)
         assert np.array_equal(env.last_action, a) and np.array_equal(obs, p_obs)

@@ -94,6 +94,7 @@ from uuvrl.vehicles.rigid_body import (
     _P_RG,
     _P_W,
     STATE_NAMES,
+    restoring_terms,
     rigid_body_deriv,
 )
 
@@ -259,14 +260,7 @@ def rigid_body_casadi(ca: Any, vehicle: Vehicle, smoothing: float = ABS_SMOOTHIN
     b = ca.mtimes(ca.DM(mass[3:6]), nu)
     coriolis = ca.vertcat(-ca.cross(a, omega), -ca.cross(a, vel) - ca.cross(b, omega))
     # g(eta), eq. 4.6
-    restoring = ca.vertcat(
-        (W - B) * sth,
-        -(W - B) * cth * sphi,
-        -(W - B) * cth * cphi,
-        -(yg * W - yb * B) * cth * cphi + (zg * W - zb * B) * cth * sphi,
-        (zg * W - zb * B) * sth + (xg * W - xb * B) * cth * cphi,
-        -(xg * W - xb * B) * cth * sphi - (yg * W - yb * B) * sth,
-    )
+    restoring = ca.vertcat(*restoring_terms(cphi, sphi, cth, sth, W, B, (xg, yg, zg), (xb, yb, zb)))
     speed = ca.sqrt(nu * nu + smoothing)
     damping = (d_lin + d_quad * speed) * nu
     nu_dot = ca.mtimes(m_inv, tau - coriolis - damping - restoring)

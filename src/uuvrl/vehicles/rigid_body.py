@@ -38,6 +38,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numba
 import numpy as np
@@ -147,18 +148,25 @@ def g_eta(eta: FloatArray, W: float, B: float, r_g: FloatArray, r_b: FloatArray)
     """Restoring forces (Fossen 2011 eq. 4.6), W weight and B buoyancy in N,
     ``r_g``/``r_b`` CG and CB in body axes from CO (m). (6,)."""
     phi, theta = eta[3], eta[4]
-    cphi, sphi = math.cos(phi), math.sin(phi)
-    cth, sth = math.cos(theta), math.sin(theta)
+    return np.array(restoring_terms(math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta),
+                                    W, B, r_g, r_b))
+
+
+def restoring_terms(cphi: Any, sphi: Any, cth: Any, sth: Any, W: float, B: float,
+                    r_g: Any, r_b: Any) -> tuple[Any, ...]:
+    """The six entries of ``g(eta)`` (Fossen 2011 eq. 4.6) from the roll and pitch cosines and
+    sines (``r_g``, ``r_b``: three numbers each): arithmetic only, so numbers and symbols (the
+    MPC's CasADi model) share it."""
     xg, yg, zg = r_g
     xb, yb, zb = r_b
-    return np.array([
+    return (
         (W - B) * sth,
         -(W - B) * cth * sphi,
         -(W - B) * cth * cphi,
         -(yg * W - yb * B) * cth * cphi + (zg * W - zb * B) * cth * sphi,
         (zg * W - zb * B) * sth + (xg * W - xb * B) * cth * cphi,
         -(xg * W - xb * B) * cth * sphi - (yg * W - yb * B) * sth,
-    ])
+    )
 
 
 def thruster_layout(positions_m: FloatArray, directions: FloatArray) -> FloatArray:
