@@ -158,14 +158,9 @@ def plot_figures(out: Path, results: Results, board: Sequence[Mapping[str, Any]]
         ax.bar(xs, [r["iqm"] for r in got], width, label=ctrl.label,
                yerr=[[r["iqm"] - r["iqm_low"] for r in got], [r["iqm_high"] - r["iqm"] for r in got]],
                capsize=3)
-    ax.axhline(1.0, color="k", lw=0.8, ls="--")
     ax.set_xticks(range(len(groups)), groups)
     ax.set_ylabel("IQM normalised error (PID = 1)")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    paths.append(out / "iqm_by_group.png")
-    fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
+    paths.append(_save(plt, fig, ax, out / "iqm_by_group.png", pid_line="h"))
     for g in groups:
         names = [e.scenario.name for e in entries if e.scenario.group == g]
         fig, ax = plt.subplots(figsize=(2 + 0.45 * len(names) * len(controllers) ** 0.5, 4))
@@ -178,15 +173,10 @@ def plot_figures(out: Path, results: Results, board: Sequence[Mapping[str, Any]]
                 ax.bar(x, float(np.median(have[s])), width, color=f"C{k}", alpha=0.5,
                        label=labels[k] if i == names.index(next(n for n in names if n in have)) else None)
                 ax.plot(np.full(len(have[s]), x), have[s], ".", color=f"C{k}", ms=4)
-        ax.axhline(1.0, color="k", lw=0.8, ls="--")
         ax.set_xticks(range(len(names)), names, rotation=60, ha="right", fontsize=7)
         ax.set_ylabel("normalised error (PID = 1)")
         ax.set_title(f"group {g}: median bar, each run a dot", fontsize=9)
-        ax.legend(fontsize=7)
-        fig.tight_layout()
-        paths.append(out / f"group-{g}.png")
-        fig.savefig(paths[-1], dpi=110)
-        plt.close(fig)
+        paths.append(_save(plt, fig, ax, out / f"group-{g}.png", pid_line="h"))
     fig, ax = plt.subplots(figsize=(5, 3.6))
     for k, ctrl in enumerate(controllers):
         have = results.scores.get(ctrl.key, {})
@@ -194,12 +184,18 @@ def plot_figures(out: Path, results: Results, board: Sequence[Mapping[str, Any]]
             allruns = np.concatenate([have[s] for s in sorted(have)])
             ax.plot(sc.PROFILE_TAUS, sc.performance_profile(allruns, sc.PROFILE_TAUS),
                     color=f"C{k}", label=ctrl.label)
-    ax.axvline(1.0, color="k", lw=0.8, ls="--")
     ax.set_xlabel("normalised error threshold tau")
     ax.set_ylabel("fraction of runs with error <= tau")
+    paths.append(_save(plt, fig, ax, out / "profile.png", pid_line="v"))
+    return paths
+
+
+def _save(plt: Any, fig: Any, ax: Any, path: Path, pid_line: str) -> Path:
+    """Finish a figure the same way: the PID's level (1.0) as a dashed horizontal (``"h"``) or
+    vertical (``"v"``) line, the legend, then write ``path`` and close the figure."""
+    (ax.axhline if pid_line == "h" else ax.axvline)(1.0, color="k", lw=0.8, ls="--")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    paths.append(out / "profile.png")
-    fig.savefig(paths[-1], dpi=110)
+    fig.savefig(path, dpi=110)
     plt.close(fig)
-    return paths
+    return path
