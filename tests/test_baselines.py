@@ -251,23 +251,74 @@ def test_thruster_peak_and_chatter() -> None:
     assert np.isnan(thruster_chatter(np.zeros((0, 2))))
 
 
-def test_pid_tuned_reads_the_committed_gains_and_tuning_runs_small() -> None:
-    pytest.importorskip("optuna")
+@pytest.mark.parametrize(("vehicle", "task"), [("odin", "depth-attitude"), ("odin", "depth-tracking"),
+                                             ("bluerov2-heavy", "depth-attitude")])
+def test_pid_tuned_reads_the_committed_gains_and_beats_the_paper_pid_on_validation(
+        vehicle: str, task: str) -> None:
     from uuvrl.controllers.pid import PIDController
     from uuvrl.controllers.registry import tuned_gains
-    from uuvrl.experiments.pid_tuning import training_scenarios, tune
 
-    for task in ("depth-attitude", "depth-tracking"):
-        g = tuned_gains(task)
-        ctrl = build_controller("pid-tuned", ODIN, 0.1, task)
-        assert isinstance(ctrl, PIDController) and ctrl.config.depth.kp == pytest.approx(g["depth"][0])
-        # tuned on random scenarios, checked on others: it beats the paper's PID on its objective
-        assert g["objective"]["validation_tuned"] < g["objective"]["validation_paper"]
+    g = tuned_gains(task, vehicle)
+    ctrl = build_controller("pid-tuned", get_vehicle(vehicle), 0.1, task)
+    assert isinstance(ctrl, PIDController) and ctrl.config.reading == "newton"
+    assert ctrl.config.depth.kp == pytest.approx(g["depth"][0])
+    assert ctrl.config.pitch.kd == pytest.approx(g["pitch"][2])
+    # tuned on random scenarios, checked on others: it beats the paper's PID on its objective, in
+    # every reading the file records (on the BlueROV2 the newton one: the normalized one diverges)
+    o = g["objective"]
+    papers = {k: v for k, v in o.items() if k.startswith("validation_paper")}
+    assert "validation_paper" in papers and (vehicle == "odin" or "validation_paper_newton" in papers)
+    assert all(o["validation_tuned"] < v for v in papers.values()), o
+
+
+def test_pid_tuning_scenarios_follow_the_vehicle_and_a_small_run() -> None:
+    pytest.importorskip("optuna")
+    from uuvrl.experiments.pid_tuning import RANGES, search_ranges, training_scenarios, tune
+
     a = training_scenarios("depth-attitude", 4, seed=0)
     b = training_scenarios("depth-attitude", 4, seed=1000)
     assert a == training_scenarios("depth-attitude", 4, seed=0) and a != b
-    res = tune("depth-attitude", trials=2, seed=0, n_train=1, n_valid=1, n_steps=30)
-    assert set(res["objective"]) == {"train_tuned", "train_paper", "validation_tuned", "validation_paper"}
+    assert search_ranges("odin") == RANGES
+    # the BlueROV2 is ~1/6 of ODIN's heave inertia and ~1/11 of its roll/pitch inertia
+    rov = search_ranges("bluerov2-heavy")
+    assert rov["depth_kp"][1] == pytest.approx(5000.0 * 32.18 / 187.39)
+    assert rov["att_kd"][0] == pytest.approx(0.1 * (0.449 + 0.365) / (2 * 4.629))
+    rov_sc = training_scenarios("depth-attitude", 30, seed=0, vehicle="bluerov2-heavy")
+    faults = [int(s.options["faults"][0].split(":")[0]) for s in rov_sc if "faults" in s.options]
+    currents = [s.options["current_params"] for s in rov_sc if "current" in s.options]
+    assert faults and set(faults) <= {5, 6, 7, 8}  # only its vertical thrusters
+    assert currents and all(c["channels"] == [2, 3, 4] for c in currents)  # Z, K, M of its 6 rows
+    assert max(c["amplitude"][2] for c in currents) < 15.0 * 19.2 / 64.7  # its smaller M capacity
+    with pytest.raises(ValueError, match=r"task 'depth-tracking' on vehicle 'bluerov2-heavy'.*"
+                                         r"tasks there: \['depth-attitude'\]"):
+        training_scenarios("depth-tracking", 1, seed=0, vehicle="bluerov2-heavy")
+    res = tune("depth-attitude", trials=2, seed=0, n_train=1, n_valid=1, n_steps=30, vehicle="bluerov2-heavy")
+    assert set(res["objective"]) == {"train_tuned", "train_paper", "train_paper_newton", "validation_tuned",
+                                     "validation_paper", "validation_paper_newton"}
+    assert res["vehicle"] == "bluerov2-heavy" and res["settings"]["ranges"] == rov
+
+
+def test_tune_pid_merges_one_vehicle_into_the_gains_file(tmp_path: Path,
+                                                         capsys: pytest.CaptureFixture[str]) -> None:
+    """Tuning the BlueROV2 keeps ODIN's gains; a file of the first layout (ODIN only) is read."""
+    pytest.importorskip("optuna")
+    import json
+
+    from uuvrl.cli import main
+    from uuvrl.controllers.registry import tuned_gains
+
+    out = tmp_path / "gains.json"
+    odin_gains = tuned_gains("depth-attitude", "odin")
+    out.write_text(json.dumps({"command": "uuvrl tune-pid", "tasks": {"depth-attitude": odin_gains}}))
+    assert main(["tune-pid", "--vehicle", "bluerov2-heavy", "--tasks", "depth-tracking",
+                 "--out", str(out)]) == 2
+    assert "no env for that task; tasks there: ['depth-attitude']" in capsys.readouterr().err
+    assert main(["tune-pid", "--vehicle", "bluerov2-heavy", "--trials", "1", "--scenarios", "1",
+                 "--out", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert list(data["vehicles"]) == ["odin", "bluerov2-heavy"]
+    assert tuned_gains("depth-attitude", "odin", out) == odin_gains
+    assert tuned_gains("depth-attitude", "bluerov2-heavy", out)["vehicle"] == "bluerov2-heavy"
 
 
 def test_train_expert_takes_any_named_controller() -> None:
@@ -358,11 +409,21 @@ def test_learned_labels_tell_apart_runs_that_would_share_one(tmp_path: Path) -> 
     assert set(learned_labels(clash).values()) == {"IL-TD3 (a/seed-2)", "IL-TD3 (b/seed-2)"}
 
 
-def test_tuned_pid_refuses_a_vehicle_it_was_not_tuned_on() -> None:
-    """The committed gains are ODIN's; on the BlueROV2 they would be a silent wrong controller."""
-    from uuvrl.controllers.registry import build_controller
-    from uuvrl.vehicles import get_vehicle
+def test_tuned_pid_refuses_a_vehicle_it_was_not_tuned_on(tmp_path: Path) -> None:
+    """Gains are per vehicle: another vehicle (here the BlueROV2's model under another name), or
+    the BlueROV2 with a file that has only ODIN's gains, is refused, not given someone else's."""
+    import json
 
-    with pytest.raises(ValueError, match=r"'pid-tuned' has gains tuned on \['odin'\].*bluerov2.*'lqr'"):
-        build_controller("pid-tuned", get_vehicle("bluerov2-heavy"), 0.1, "depth-attitude")
-    assert build_controller("pid-tuned", get_vehicle("odin"), 0.1, "depth-attitude") is not None
+    from uuvrl.controllers.registry import tuned_gains, tuned_vehicles
+
+    assert set(tuned_vehicles()) == {"odin", "bluerov2-heavy"}
+    other = dataclasses.replace(get_vehicle("bluerov2-heavy"), name="rov-like")
+    with pytest.raises(ValueError, match=r"'pid-tuned' has gains tuned on \['odin', 'bluerov2-heavy'\] only, "
+                                         r"not on vehicle 'rov-like'; use 'pid', 'lqr' or 'mpc'"):
+        build_controller("pid-tuned", other, 0.1, "depth-attitude")
+    with pytest.raises(ValueError, match=r"no gains for task 'depth-tracking' on vehicle 'bluerov2-heavy'"):
+        build_controller("pid-tuned", get_vehicle("bluerov2-heavy"), 0.1, "depth-tracking")
+    odin_only = tmp_path / "odin.json"
+    odin_only.write_text(json.dumps({"vehicles": {"odin": {"tasks": {"depth-attitude": {}}}}}))
+    with pytest.raises(ValueError, match=r"tuned on \['odin'\] only, not on vehicle 'bluerov2-heavy'"):
+        tuned_gains("depth-attitude", "bluerov2-heavy", odin_only)

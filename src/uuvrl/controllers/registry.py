@@ -15,6 +15,7 @@ import math
 import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import yaml
@@ -68,26 +69,50 @@ def _build_pid(vehicle: Vehicle, dt: float, task: str | None, action_thrusters: 
     return PIDController.paper(task, vehicle, dt, reading, action_thrusters, **opts)
 
 
-TUNED_VEHICLES = ("odin",)
-"""Vehicles the committed tuned gains were found on (``uuvrl tune-pid`` tunes ODIN)."""
 TUNED_FILE = "pid_tuned.json"
-"""The tuned PID gains per task (``uuvrl/data/pid_tuned.json``, written by ``uuvrl tune-pid``)."""
+"""The tuned PID gains per vehicle and task (``uuvrl/data/pid_tuned.json``, written by
+``uuvrl tune-pid``): ``{"vehicles": {NAME: {"command": ..., "tasks": {TASK: gains}}}}``."""
 
 
-def tuned_gains(task: str) -> dict[str, Any]:
-    """The committed tuned gains of ``task`` (depth, roll, pitch as [kp, ki, kd], reading)."""
+def tuned_file_vehicles(data: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
+    """The per-vehicle entries of a gains file. A file without ``vehicles`` is the first layout,
+    ``{"command": ..., "tasks": {...}}``, which held ODIN's gains only: it reads as ODIN's entry."""
+    if "vehicles" in data:
+        return {str(k): dict(v) for k, v in data["vehicles"].items()}
+    if "tasks" in data:
+        return {"odin": {"command": data.get("command", ""), "tasks": dict(data["tasks"])}}
+    return {}
+
+
+def _read_tuned(path: str | Path | None) -> dict[str, dict[str, Any]]:
     import json
     from importlib import resources
 
-    ref = resources.files("uuvrl") / "data" / TUNED_FILE
+    ref: Any = Path(path) if path is not None else resources.files("uuvrl") / "data" / TUNED_FILE
     try:
-        data = json.loads(ref.read_text())
+        return tuned_file_vehicles(json.loads(ref.read_text()))
     except FileNotFoundError:
-        raise ValueError(f"controller 'pid-tuned': no uuvrl/data/{TUNED_FILE}; run uuvrl tune-pid") from None
-    tasks = data.get("tasks", {})
+        raise ValueError(f"controller 'pid-tuned': no gains file {ref}; run uuvrl tune-pid") from None
+
+
+def tuned_vehicles(path: str | Path | None = None) -> tuple[str, ...]:
+    """Vehicles the gains file (default: the committed one) has tuned gains for."""
+    return tuple(_read_tuned(path))
+
+
+def tuned_gains(task: str, vehicle: str = "odin", path: str | Path | None = None) -> dict[str, Any]:
+    """The tuned gains of ``task`` on ``vehicle`` (depth, roll, pitch as [kp, ki, kd], reading,
+    objectives, settings) from the gains file (default: the committed one); raises naming the
+    vehicles, or the vehicle's tasks, that the file has."""
+    vehicles = _read_tuned(path)
+    if vehicle not in vehicles:
+        raise ValueError(f"controller 'pid-tuned' has gains tuned on {list(vehicles)} only, not on "
+                         f"vehicle {vehicle!r}; use 'pid', 'lqr' or 'mpc' there (or tune it: "
+                         "uuvrl tune-pid --vehicle)")
+    tasks = vehicles[vehicle].get("tasks", {})
     if task not in tasks:
-        raise ValueError(f"controller 'pid-tuned' has no gains for task {task!r}; "
-                         f"tuned tasks: {sorted(tasks)}")
+        raise ValueError(f"controller 'pid-tuned' has no gains for task {task!r} on vehicle "
+                         f"{vehicle!r}; tuned tasks there: {sorted(tasks)}")
     return dict(tasks[task])
 
 
@@ -96,10 +121,7 @@ def _build_pid_tuned(vehicle: Vehicle, dt: float, task: str | None,
                      **options: Any) -> Controller:
     if task is None:
         raise ValueError("controller 'pid-tuned' needs the task (depth-attitude or depth-tracking)")
-    if vehicle.name not in TUNED_VEHICLES:
-        raise ValueError(f"controller 'pid-tuned' has gains tuned on {list(TUNED_VEHICLES)} only, not on "
-                         f"vehicle {vehicle.name!r}; use 'pid', 'lqr' or 'mpc' there")
-    gains = tuned_gains(task)
+    gains = tuned_gains(task, vehicle.name)
     base = {"depth": gains["depth"], "roll": gains["roll"], "pitch": gains["pitch"],
             "reading": gains.get("reading", "newton")}
     return _build_pid(vehicle, dt, task, action_thrusters, faults, **{**base, **options})
@@ -131,7 +153,7 @@ def _entries() -> dict[str, ControllerEntry]:
         "pid": ControllerEntry("pid", "PID", "the paper's PID (eq. 11) with its task gains",
                                _fields(PIDConfig), _build_pid),
         "pid-tuned": ControllerEntry("pid-tuned", "PID (tuned)", "the paper's PID structure with "
-                                     "gains tuned by Optuna (uuvrl/data/pid_tuned.json)",
+                                     "gains tuned by Optuna per vehicle (uuvrl/data/pid_tuned.json)",
                                      _fields(PIDConfig), _build_pid_tuned),
         "lqr": ControllerEntry("lqr", "LQR", "discrete LQR with integral action, model linearised "
                                "at the target", _fields(LQRConfig), _build_lqr),

@@ -55,6 +55,8 @@ TASK_SPECS: tuple[TaskSpec, ...] = (
 )
 TASK_KEYS: tuple[str, ...] = tuple(t.key for t in TASK_SPECS)
 TASK_NAMES: tuple[str, ...] = tuple(t.name for t in TASK_SPECS)
+ENV_VEHICLES: tuple[str, ...] = tuple(dict.fromkeys(v for t in TASK_SPECS for v in t.env_ids))
+"""Vehicle names with an env for at least one task (``odin``, ``bluerov2-heavy``)."""
 
 
 def task_spec(task: str) -> TaskSpec:
