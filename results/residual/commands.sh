@@ -5,6 +5,7 @@
 # summarise. Usage: [SEEDS=5] results/residual/commands.sh task1|task2
 # (from the repository root, PYTHONPATH=src or uuvrl installed). The runs stay in $OUT.
 # Variants: NAME=task1-x results/residual/commands.sh task1 --set algo.exploration_noise=0.1
+# Another preset: PRESET=configs/paper/task1-il-td3.yaml SEQUENTIAL=1 NAME=... (one run per seed).
 set -euo pipefail
 TASK=${1:-task1}
 shift || true
@@ -12,8 +13,16 @@ OUT=${OUT:-runs/residual}
 HERE=results/residual
 NAME=${NAME:-$TASK}
 SEEDS=${SEEDS:-3}
-nice -n 5 python -m uuvrl train "configs/residual/$TASK-residual-td3.yaml" \
-    --set train.n_seeds="$SEEDS" --set train.progress_bar=false "$@" --out "$OUT/$NAME"
+PRESET=${PRESET:-configs/residual/$TASK-residual-td3.yaml}
+if [ -n "${SEQUENTIAL:-}" ]; then  # learners without a stacked seed batch (td3-bc): one run per seed
+  for s in $(seq 0 $((SEEDS - 1))); do
+    nice -n 5 python -m uuvrl train "$PRESET" --set train.seed="$s" --set train.progress_bar=false \
+        "$@" --out "$OUT/$NAME/seed-$s"
+  done
+else
+  nice -n 5 python -m uuvrl train "$PRESET" \
+      --set train.n_seeds="$SEEDS" --set train.progress_bar=false "$@" --out "$OUT/$NAME"
+fi
 for s in $(seq 0 $((SEEDS - 1))); do
   mkdir -p "$HERE/$NAME/seed-$s"
   cp "$OUT/$NAME/seed-$s/"{actor.onnx,policy.json,config.yaml,progress.csv} "$HERE/$NAME/seed-$s/"
