@@ -76,6 +76,26 @@ def test_task1_otherwise_hand_value() -> None:
     check_terms_sum(out)
 
 
+def test_task1_absolute_tracking_error_hand_value() -> None:
+    """``tracking_error="absolute"``: the third case prices Lambda . |e|; cases 1 and 2 as before."""
+    task = DepthAttitudeTask(tracking_error="absolute")
+    x = rows(4.0, 0.1, -0.3, 0.2, 0.0, -0.1)
+    goal = rows(5.0, 0.0, 0.1)
+    f = rows(60.0, 60.0, 60.0, 60.0)
+    prev = rows(60.0, 60.0, 0.0, 0.0)
+    out = task.reward(x, np.zeros(1), goal, f, prev, LIMIT)
+    # |e| = (1, 0.1, 0.4): 1.5 * 1 + 5 * 0.1 + 5 * 0.4 = 4.0 (squared: 2.35)
+    assert out.terms["tracking"][0] == pytest.approx(-4.0, abs=1e-12)
+    assert out.reward[0] == pytest.approx(-4.0 - 2.4 - 0.005 - 0.001 * 84.8528137423857, abs=1e-12)
+    small = task.reward(rows(5.0, 0.02, 0.0, 0, 0, 0), np.zeros(1), rows(5.0, 0.0, 0.0),
+                        np.zeros((1, 4)), np.zeros((1, 4)), LIMIT)
+    assert small.case[0] == 3 and small.reward[0] == pytest.approx(-5 * 0.02, abs=1e-15)
+    far = task.reward(rows(0.2, 1.0, -1.0, 0, 0, 0), np.zeros(1), rows(5.0, 0.0, 0.0), f, f, LIMIT)
+    assert far.reward[0] == -100.0 and far.case[0] == 2
+    with pytest.raises(ValueError, match=r"tracking_error 'cubic' is not one of \['squared', 'absolute'\]"):
+        DepthAttitudeTask(tracking_error="cubic")
+
+
 def test_task1_case1_needs_every_error_small() -> None:
     task = DepthAttitudeTask()
     f = np.zeros((1, 4))

@@ -11,6 +11,8 @@ Reward (eq. 27), with ``Lambda = diag(1.5, 5, 5)`` on (z, phi, theta)::
         r = -(e Lambda e^T) - 0.01 sum|F| - 0.1 (w^2 + p^2 + q^2) - 0.001 ||F_{t-1} - F_t||
 
 F is in newtons by default (see ``docs/envs.md`` for why), F_{-1} = 0 at reset.
+``tracking_error="absolute"`` (not the paper's) prices the errors as ``Lambda . d`` instead of
+``e Lambda e^T`` in the third case, so small errors are not almost free.
 """
 
 from __future__ import annotations
@@ -40,8 +42,10 @@ from uuvrl.tasks.base import (
 )
 
 # layout of DepthAttitudeTask.settings
-_LAMBDA, _W_THRUST, _W_VEL, _W_SMOOTH, _NEAR, _FAR, _TERMINAL, _NORMALISED, _PITCH = (
-    0, 3, 4, 5, 6, 9, 12, 13, 14)
+_LAMBDA, _W_THRUST, _W_VEL, _W_SMOOTH, _NEAR, _FAR, _TERMINAL, _NORMALISED, _PITCH, _ABSOLUTE = (
+    0, 3, 4, 5, 6, 9, 12, 13, 14, 15)
+TRACKING_ERRORS = ("squared", "absolute")
+"""How the third case prices the errors: the paper's ``e Lambda e^T`` or ``Lambda . |e|``."""
 
 
 @dataclass(frozen=True)
@@ -60,7 +64,10 @@ class DepthAttitudeTask(Task):
     reference_names: ClassVar[tuple[str, ...]] = ("z", "phi", "theta")
 
     tracking_weights: tuple[float, float, float] = (1.5, 5.0, 5.0)
-    """Lambda on the (z, phi, theta) errors, per m^2 / rad^2."""
+    """Lambda on the (z, phi, theta) errors, per m^2 / rad^2 (per m / rad when absolute)."""
+    tracking_error: str = "squared"
+    """``squared``: the paper's ``e Lambda e^T``; ``absolute``: ``Lambda . |e|`` (not the paper's:
+    a 1 cm depth error then costs 1/100 of a 1 m error, where the square makes it 1/10,000)."""
     thrust_weight: float = 0.01
     """Weight of sum |F|."""
     velocity_weight: float = 0.1
@@ -104,6 +111,9 @@ class DepthAttitudeTask(Task):
         for label in ("tracking_weights", "near_tolerance", "far_tolerance"):
             if len(getattr(self, label)) != 3:
                 raise ValueError(f"task {self.name!r}: {label} needs 3 values (z, phi, theta)")
+        if self.tracking_error not in TRACKING_ERRORS:
+            raise ValueError(f"task {self.name!r}: tracking_error {self.tracking_error!r} is not one "
+                             f"of {list(TRACKING_ERRORS)}")
         if len(self.paper_start) != 6 or len(self.paper_target) != 3:
             raise ValueError(f"task {self.name!r}: paper_start needs 6 values, paper_target 3")
         if not 0.0 <= self.far_start_probability <= 1.0:
@@ -163,7 +173,8 @@ class DepthAttitudeTask(Task):
         return np.array([*self.tracking_weights, self.thrust_weight, self.velocity_weight,
                          self.smoothness_weight, *self.near_tolerance, *self.far_tolerance,
                          self.terminal_reward, float(self.thrust_unit == "normalised"),
-                         self.pitch_limit_rad], dtype=np.float64)
+                         self.pitch_limit_rad, float(self.tracking_error == "absolute")],
+                        dtype=np.float64)
 
 
 @numba.njit(cache=True)
@@ -208,6 +219,8 @@ def _reward_kernel(state, idx, t, goal, thrust, prev, limit, s, terms, reward, c
             row_case = CASE_NEAR if near else CASE_OTHER
             if near:
                 terms[0, i] = 0.0
+            elif s[_ABSOLUTE] > 0.0:
+                terms[0, i] = -(d0 * s[_LAMBDA] + d1 * s[_LAMBDA + 1] + d2 * s[_LAMBDA + 2])
             else:
                 terms[0, i] = -(e0 * e0 * s[_LAMBDA] + e1 * e1 * s[_LAMBDA + 1]
                                 + e2 * e2 * s[_LAMBDA + 2])
