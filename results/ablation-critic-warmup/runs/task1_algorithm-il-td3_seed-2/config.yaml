@@ -8,6 +8,10 @@ env:
   dt: null
   max_steps: 600
   early_termination: null
+  task_params: {}
+  domain: {}
+  model_scale: {}
+  runaway: null
 algo:
   name: il-td3
   actor_hidden:
@@ -34,23 +38,38 @@ algo:
   m_min: 60000
   critic_warmup_updates: 10000
   warmup_steps: 6000
+  actor_burn_in_steps: 0
   bc_batch_size: 64
   bc_iterations: 10
   bc_lr: 0.001
   bc_l2_coef: 0.0001
-  fused_adam: true
-  fast_update: true
-  compile: null
-  compile_cpp_wrapper: false
-  matmul_dtype: auto
+  bc_alpha: 2.5
+  bc_weight: 1.0
+  bc_anneal_episodes: 0
+  q_filter: false
+  residual_scale: 0.3
+  residual_base: pid
 train:
   episodes: 400
   seed: 2
   expert: paper
   checkpoint_every: 10
+  validate_every: 0
+  validation_episodes: 8
+  validation_seed: 7777
+  validation_domain: {}
   torch_threads: 1
   sim_threads: 1
-  flush_denormal: true
   n_seeds: 1
   tensorboard: true
   progress_bar: false
+speed:
+  fused_adam: true
+  fast_update: true
+  compile: null
+  compile_cpp_wrapper: true
+  compile_whole_update: null
+  act_in_update: true
+  matmul_dtype: auto
+  flush_denormal: true
+  keep_freed_memory: true
