@@ -122,8 +122,8 @@ def restore(agent: Agent, replay: ReplayBuffer, tensors: dict[str, torch.Tensor]
         py = meta["rng"]["python"]
         random.setstate((py[0], tuple(py[1]), py[2]))
         npst = meta["rng"]["numpy"]
-        np.random.set_state(  # noqa: NPY002
-            (npst[0], np.asarray(npst[1], dtype=np.uint32), *npst[2:]))
+        np.random.set_state((str(npst[0]), np.asarray(npst[1], dtype=np.uint32),  # noqa: NPY002
+                             int(npst[2]), int(npst[3]), float(npst[4])))
     except (KeyError, RuntimeError, ValueError, TypeError, IndexError) as err:
         raise CheckpointError(f"checkpoint does not fit this run: {type(err).__name__}: {err}") from None
 
