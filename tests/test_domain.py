@@ -148,3 +148,188 @@ def test_far_starts_put_episodes_in_the_papers_test_region() -> None:
     assert np.array_equal(again.task_state, uniform.task_state)
     with pytest.raises(ValueError, match="far_start_probability"):
         get_task("depth-attitude", {"far_start_probability": 1.5})
+
+
+# -- sim-to-real draws: thruster lag, battery voltage, control delay, sensor bias --------------------
+HOLD = {"initial_state": [2.0, 0.1, -0.1, 0.0, 0.0, 0.0], "target": [3.0, 0.0, 0.0]}
+"""A fixed start and target, so that two envs differ only by their options."""
+
+
+@pytest.mark.parametrize("volts", [13.5, 16.8])
+def test_battery_voltage_saturates_at_the_t200_limit_never_above_nominal(volts: float) -> None:
+    from uuvrl.vehicles.bluerov2 import bluerov2_heavy, bluerov2_thrust_limit_n
+
+    env = UUVEnv(vehicle="bluerov2-heavy", domain={"battery_volts": [volts, volts]}, **HOLD)
+    env.reset(seed=0)
+    nominal = env.unwrapped.vehicle.thrust_limit_n[4]
+    expected = min(bluerov2_thrust_limit_n(volts), nominal)
+    assert env.unwrapped.engine.world.battery_volts == volts
+    _, _, _, _, info = env.step(np.ones(4))
+    assert info["thrust_applied_n"][4:] == pytest.approx(np.full(4, expected), rel=1e-12)
+    assert info["thrust_applied_n"][:4].tolist() == [0.0] * 4  # horizontal thrusters held
+    if volts == 13.5:  # below the 16 V curve's 39.9 N: the same motion as a 13.5 V vehicle
+        assert expected == pytest.approx(33.0, abs=0.1) and expected < nominal - 5
+        same = UUVEnv(vehicle=bluerov2_heavy(volts), **HOLD)
+        same.reset(seed=0)
+        assert np.array_equal(same.step(np.ones(4))[4]["state"], info["state"])
+    else:  # the curve gives more at 16.8 V, the vehicle's nominal limit holds
+        assert bluerov2_thrust_limit_n(volts) > nominal + 1 and expected == nominal
+    _, _, _, _, info = env.step(-np.ones(4))
+    assert info["thrust_applied_n"][4:] == pytest.approx(np.full(4, -expected), rel=1e-12)
+    sim = env.unwrapped.simulator  # every thruster saturates there, even on a command above nominal
+    res = sim.step(np.zeros((1, sim.vehicle.n_state)), np.full((1, 8), 100.0))
+    assert res.thrust_command_n[0] == pytest.approx(np.full(8, expected), rel=1e-12)
+
+
+def test_drawn_thruster_lag_reaches_the_simulator() -> None:
+    env = UUVEnv(domain={"thruster_lag_s": [0.02, 0.06]}, **HOLD)
+    lags = []
+    for seed in range(3):
+        env.reset(seed=seed)
+        lag = env.unwrapped.simulator.thruster_lag_s
+        assert 0.02 <= lag <= 0.06 and lag == env.unwrapped.engine.world.thruster_lag_s
+        lags.append(lag)
+    assert len(set(lags)) == 3  # a new lag every episode
+    _, _, _, _, info = env.step(np.ones(4))  # from zero produced thrust, the full 60 N commanded
+    produced = env.unwrapped.engine.thrust_state_n[0]
+    # f = F (1 - exp(-dt / lag)); RK4 over 12 sub-steps is within 1e-5 of it
+    assert produced == pytest.approx(np.full(4, 60.0 * (1.0 - np.exp(-0.1 / lag))), rel=1e-5)
+    fixed = UUVEnv(thruster_lag_s=lag, **HOLD)
+    fixed.reset(seed=2)
+    _, _, _, _, ref = fixed.step(np.ones(4))
+    assert np.array_equal(ref["state"], info["state"])
+    assert np.array_equal(fixed.unwrapped.engine.thrust_state_n[0], produced)
+
+
+def test_drawn_control_delay_replaces_the_fixed_one() -> None:
+    env = UUVEnv(control_delay_steps=2, domain={"control_delay_steps": [1, 1]}, **HOLD)
+    env.reset(seed=0)
+    assert env.unwrapped.engine.world.control_delay_steps == 1
+    applied = [env.step(np.full(4, a))[4]["thrust_applied_n"] for a in (0.5, -0.3, 0.1)]
+    assert applied[0].tolist() == [0.0] * 4
+    assert applied[1] == pytest.approx(np.full(4, 0.5 * 60.0))
+    assert applied[2] == pytest.approx(np.full(4, -0.3 * 60.0))
+    drawn = set()
+    for seed in range(12):
+        env = UUVEnv(domain={"control_delay_steps": [0, 2]}, **HOLD)
+        env.reset(seed=seed)
+        d = env.unwrapped.engine.world.control_delay_steps
+        zeros = 0
+        while not env.step(np.full(4, 0.5))[4]["thrust_applied_n"].any():
+            zeros += 1
+        assert zeros == d
+        drawn.add(d)
+    assert drawn == {0, 1, 2}  # both ends of the inclusive range
+
+
+def test_drawn_sensor_bias_offsets_observation_and_measured_state() -> None:
+    widths = [0.5, 0.1, 0.2, 0.3, 0.05, 0.02]
+    fixed = np.array([0.1, 0.0, 0.0, 0.0, 0.0, -0.01])
+    env = UUVEnv(domain={"sensor_bias": widths}, sensor_bias=fixed.tolist(), **HOLD)
+    plain = UUVEnv(**HOLD)
+    obs, info = env.reset(seed=4)
+    obs0, _ = plain.reset(seed=4)
+    drawn = np.array(env.unwrapped.engine.world.sensor_bias)
+    assert np.all(np.abs(drawn) <= widths) and np.all(drawn != 0)
+    assert len(set(np.round(drawn / widths, 9))) == 6  # one draw per entry
+    # ODIN's observation is [z_err, phi_err, theta_err, w, p, q], its state [z, phi, theta, w, p, q]
+    assert obs[0] == pytest.approx(info["state"][0] - HOLD["target"][0] + fixed[0] + drawn[0], abs=1e-6)
+    for _ in range(2):
+        assert obs - obs0 == pytest.approx(fixed + drawn, abs=1e-6)
+        assert info["measured_state"] - info["state"] == pytest.approx(fixed + drawn, abs=1e-12)
+        obs, _, _, _, info = env.step(np.full(4, 0.3))
+        obs0, _, _, _, _ = plain.step(np.full(4, 0.3))
+    env.reset(seed=5)
+    assert not np.allclose(env.unwrapped.engine.world.sensor_bias, drawn)  # a new draw per episode
+
+
+BASE = {"current_probability": 0.5, "fault_probability": 0.5}
+PINNED_CURRENT = ("paper-random", 33.05597181341465, 0.7142223654075871)
+"""Seed 3 under ``BASE``, as drawn before the sim-to-real block: current kind, Z amplitude (N), phase."""
+PINNED_FAULT = (3, 0.4306280204141778, 17.60395714314422)
+"""The same episode's fault: thruster, efficiency, onset (s)."""
+PINNED_STATE = [0.42957388407839575, -0.5239935431200897, 0.6057050903160441, 0.036970318454447634,
+                0.04470557249371052, 0.04470557249371052]
+"""Its state after one step of action -0.2 (ODIN, [z, phi, theta, w, p, q])."""
+PINNED_NEXT = [("constant-force", None), ("constant-force", 1), ("sine-random", None)]
+"""The next three episodes without a seed (the stream goes on): current kind, faulty thruster."""
+PINNED_NEXT_OMEGA = 0.04931810640453788
+"""The third one's sine frequency, rad/s."""
+
+
+def test_configs_without_sim_to_real_keys_draw_as_before() -> None:
+    """The sim-to-real block is drawn last and only when one of its keys is set: the worlds and
+    states of older configs are those they were before it existed."""
+    unset = {**BASE, "thruster_lag_s": None, "battery_volts": None, "control_delay_steps": None,
+             "sensor_bias": None}
+    for seed in (3, 8):
+        xa, wa = _episode(UUVEnv(domain=BASE), seed, 40)
+        xb, wb = _episode(UUVEnv(domain=unset), seed, 40)
+        assert wa == wb and np.array_equal(xa, xb)
+    # seed 3's world under BASE as the draws gave it before the block was added
+    x, w = _episode(UUVEnv(domain=BASE), 3, 1)
+    assert x[0].tolist() == pytest.approx(PINNED_STATE, rel=1e-9)
+    assert w["current"]["name"] == PINNED_CURRENT[0]
+    assert w["current"]["amplitude"][0] == pytest.approx(PINNED_CURRENT[1], rel=1e-12)
+    assert w["current"]["phase"] == pytest.approx(PINNED_CURRENT[2], rel=1e-12)
+    assert (w["fault"]["thruster"], w["fault"]["efficiency"], w["fault"]["onset_s"]) == \
+        pytest.approx(PINNED_FAULT, rel=1e-12)
+    assert w["thruster_lag_s"] is w["battery_volts"] is w["control_delay_steps"] is w["sensor_bias"] is None
+    env = UUVEnv(domain=BASE)
+    env.reset(seed=3)
+    nxt = []
+    for _ in PINNED_NEXT:
+        env.reset()
+        w = env.unwrapped.engine.world.describe()
+        nxt.append((None if w["current"] is None else w["current"]["name"],
+                    None if w["fault"] is None else w["fault"]["thruster"]))
+    assert nxt == PINNED_NEXT and w["current"]["omega"] == pytest.approx(PINNED_NEXT_OMEGA, rel=1e-12)
+    spread = {**BASE, "model_spread": {"mass": 0.2, "damping": 0.2}}
+    for seed in range(6):
+        xa, wa = _episode(UUVEnv(domain=spread), seed, 40)
+        xb, wb = _episode(UUVEnv(domain={**spread, "sensor_bias": [0.1] * 6}), seed, 40)
+        drawn = ("current", "fault", "model")
+        assert [wb[k] for k in drawn] == [wa[k] for k in drawn]
+        assert wb["sensor_bias"] is not None
+        assert np.array_equal(xa, xb)  # an offset changes what is measured, not the motion
+
+
+def test_bad_sim_to_real_values_are_refused_naming_the_key() -> None:
+    bad = [({"control_delay_steps": [0, 1.5]}, r"domain\.control_delay_steps must be whole numbers"),
+           ({"control_delay_steps": [2, 1]}, r"domain\.control_delay_steps must satisfy"),
+           ({"sensor_bias": [0.1] * 5}, r"domain\.sensor_bias must be 6 half-widths >= 0"),
+           ({"sensor_bias": [0.1, 0.1, -0.1, 0.1, 0.1, 0.1]}, r"domain\.sensor_bias must be 6 half-widths"),
+           ({"thruster_lag_s": [0.05, 0.01]}, r"domain\.thruster_lag_s must satisfy 0\.0 <= low <= high"),
+           ({"battery_volts": [16]}, r"domain\.battery_volts must be a pair")]
+    for spec, message in bad:
+        with pytest.raises(ValueError, match=message):
+            DomainRandomisation.from_mapping(spec)
+    with pytest.raises(ValueError, match=r"'domain\.battery_volts' needs a vehicle with T200 thrusters "
+                       r"\['bluerov2-heavy'\], got 'odin'"):
+        UUVEnv(domain={"battery_volts": [14, 16]})
+    # RK4 diverges on a lag far below its sub-step: refused when the env is built, not at a reset
+    with pytest.raises(ValueError, match=r"'domain\.thruster_lag_s' = \[0\.001, 0\.05\]: every drawn lag "
+                                         r"must be at least half the RK4 sub-step \(0\.00416667 s\)"):
+        UUVEnv(domain={"thruster_lag_s": [0.001, 0.05]})
+    with pytest.raises(ValueError, match=r"option thruster_lag_s = 0\.001 s is below half the RK4 sub-step"):
+        UUVEnv(thruster_lag_s=0.001)
+    UUVEnv(domain={"thruster_lag_s": [0.0, 0.0]}).reset(seed=0)  # no lag at all is fine
+
+
+def test_training_config_reaches_the_sim_to_real_draws_and_obs_noise() -> None:
+    from uuvrl.learning.episodes import make_env
+
+    cfg = apply_overrides(Config(), ["env.domain.battery_volts=[14, 16]", "env.obs_noise_std=0.01",
+                                     "env.id=uuvrl/BlueROV2DepthAttitude-v0"])
+    kw = cfg.env.make_kwargs()
+    assert kw["domain"] == {"battery_volts": [14, 16]} and kw["obs_noise_std"] == 0.01
+    env = make_env(cfg)
+    env.reset(seed=0)
+    engine = env.unwrapped.engine
+    assert engine.domain.battery_volts == (14.0, 16.0) and 14.0 <= engine.world.battery_volts <= 16.0
+    assert engine.noise_std.tolist() == [0.01] * 6
+    per_entry = apply_overrides(Config(), ["env.obs_noise_std=[0.01, 0, 0, 0.02, 0, 0]"])
+    assert per_entry.env.make_kwargs()["obs_noise_std"] == [0.01, 0.0, 0.0, 0.02, 0.0, 0.0]
+    assert "obs_noise_std" not in Config().env.make_kwargs()
+    with pytest.raises(ValueError, match=r"env\.obs_noise_std"):
+        apply_overrides(Config(), ["env.obs_noise_std=-1"])

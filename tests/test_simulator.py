@@ -120,6 +120,32 @@ def test_thruster_lag_is_first_order() -> None:
     np.testing.assert_allclose(f, expected, rtol=1e-6)
 
 
+def test_thruster_lag_below_half_a_substep_is_refused() -> None:
+    """RK4 diverges on the lag once h / lag > 2.79: a lag in (0, h / 2) is refused (h = dt /
+    substeps, 1/120 s by default), h / 2 itself stays bounded and settles on the command."""
+    h = DT / 12
+    with pytest.raises(ValueError, match=r"thruster_lag_s = 0\.001 s is below half the RK4 sub-step "
+                       r"\(0\.00833333 s = dt 0\.1 s / 12 substeps\); "
+                       r"allowed: 0 \(no lag\) or >= 0\.00416667 s"):
+        Simulator(odin(), dt=DT, thruster_lag_s=0.001)
+    assert Simulator(odin(), dt=DT, substeps=100, thruster_lag_s=0.001).thruster_lag_s == 0.001
+    sim = Simulator(odin(), dt=DT, thruster_lag_s=h / 2)
+    assert sim.substep_s == pytest.approx(h)
+    with pytest.raises(ValueError, match=r"thruster_lag_s = 1e-05 s .* allowed: 0 \(no lag\)"):
+        sim.set_conditions(thruster_lag_s=1e-5)
+    assert sim.thruster_lag_s == h / 2  # the refused value is not kept
+    with pytest.raises(ValueError, match="thruster_lag_s must be >= 0"):
+        sim.set_conditions(thruster_lag_s=-0.1)
+    x, f = np.zeros((1, 6)), np.zeros((1, 4))
+    for k in range(30):  # +/-60 N, the full range, switched every step
+        cmd = np.full((1, 4), 60.0 if k % 2 == 0 else -60.0)
+        res = sim.step(x, cmd, t=k * DT, thrust_state_n=f, step_index=k)
+        x, f = res.state, res.thrust_state_n
+        np.testing.assert_allclose(f, cmd, atol=1e-3)  # 12 sub-steps of RK4's factor 1/3
+    sim.set_conditions(thruster_lag_s=0.0)
+    assert sim.thruster_lag_s == 0.0
+
+
 def test_non_finite_state_names_vehicle_state_and_step() -> None:
     sim = Simulator(odin())
     x = np.zeros((3, 6))

@@ -17,7 +17,15 @@ draws, from the episode's generator and after the start and target:
 - **fault** (probability ``fault_probability``): one actuated thruster, chosen uniformly, at
   efficiency ``U(fault_efficiency)`` (0 is dead) from ``U(fault_onset_s)`` on;
 - **model** (always, when any spread is non-zero): each of mass, added mass, damping and
-  buoyancy scaled by ``U(1 - spread, 1 + spread)`` (:mod:`uuvrl.vehicles.perturb`).
+  buoyancy scaled by ``U(1 - spread, 1 + spread)`` (:mod:`uuvrl.vehicles.perturb`);
+- **sim-to-real** (each when its range is set): the thruster lag ``U(thruster_lag_s)`` (it
+  replaces the env's fixed ``thruster_lag_s``), the battery voltage ``U(battery_volts)`` (the
+  thrusters then saturate at the T200's bollard thrust at that voltage, never above the
+  vehicle's nominal limit: what the deploy loop's PWM map gives, since it converts thrust to
+  PWM at the measured voltage), the control delay, a whole number of periods drawn uniformly
+  from ``control_delay_steps`` (inclusive; it replaces the env's fixed delay), and a constant
+  sensor offset on ``[z, phi, theta, w, p, q]`` of ``U(-w, w)`` per entry for the half-widths
+  ``sensor_bias`` (added to the env's fixed ``sensor_bias``).
 
 These add to the env's fixed ``current``, ``faults`` and ``model_scale``: an episode without a
 drawn current keeps the fixed one, a drawn fault is added to the fixed ones (unless it hits a
@@ -79,6 +87,16 @@ class DomainRandomisation:
     model_spread: Mapping[str, float] = field(default_factory=dict)
     """Half-width of the uniform multiplier per model key (``mass``, ``added_mass``, ``damping``,
     ``buoyancy``), e.g. ``{mass: 0.2, buoyancy: 0.01}``; missing keys 0."""
+    thruster_lag_s: tuple[float, float] | None = None
+    """Range of the first-order thruster lag, s (None: the env's fixed ``thruster_lag_s``). A
+    drawn lag must be 0 or at least half the simulator's RK4 sub-step (dt / substeps, 1/240 s by
+    default), so the low end must be at least that unless the range is [0, 0]."""
+    battery_volts: tuple[float, float] | None = None
+    """Range of the battery voltage, V (T200 vehicles; None: the vehicle's nominal limit)."""
+    control_delay_steps: tuple[int, int] | None = None
+    """Range (inclusive) of the control delay in periods (None: the env's fixed delay)."""
+    sensor_bias: tuple[float, ...] | None = None
+    """Half-widths of the per-episode sensor offset on ``[z, phi, theta, w, p, q]`` (6 values)."""
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -107,6 +125,25 @@ class DomainRandomisation:
                                  f"got {value!r}")
             spread[key] = float(value)
         set_(self, "model_spread", spread)
+        if self.thruster_lag_s is not None:
+            set_(self, "thruster_lag_s", _pair("thruster_lag_s", self.thruster_lag_s, 0.0, 10.0))
+        if self.battery_volts is not None:
+            set_(self, "battery_volts", _pair("battery_volts", self.battery_volts, 1.0, 60.0))
+        if self.control_delay_steps is not None:
+            lo, hi = _pair("control_delay_steps", self.control_delay_steps, 0, 100)
+            if lo != int(lo) or hi != int(hi):
+                raise ValueError(f"domain.control_delay_steps must be whole numbers [low, high], "
+                                 f"got {self.control_delay_steps!r}")
+            set_(self, "control_delay_steps", (int(lo), int(hi)))
+        if self.sensor_bias is not None:
+            try:
+                widths = tuple(float(v) for v in self.sensor_bias)
+            except (TypeError, ValueError):
+                widths = ()
+            if len(widths) != 6 or not all(math.isfinite(w) and w >= 0 for w in widths):
+                raise ValueError(f"domain.sensor_bias must be 6 half-widths >= 0 for [z, phi, theta, "
+                                 f"w, p, q], got {self.sensor_bias!r}")
+            set_(self, "sensor_bias", widths)
 
     @classmethod
     def from_mapping(
@@ -118,8 +155,15 @@ class DomainRandomisation:
         return cls(**known_keys(value, [f.name for f in dataclasses.fields(cls)], "domain"))
 
     @property
+    def sim_to_real(self) -> bool:
+        """Whether any of the sim-to-real ranges is set (they draw a block of their own)."""
+        return any(v is not None for v in (self.thruster_lag_s, self.battery_volts,
+                                           self.control_delay_steps, self.sensor_bias))
+
+    @property
     def active(self) -> bool:
-        return self.current_probability > 0 or self.fault_probability > 0 or any(self.model_spread.values())
+        return (self.current_probability > 0 or self.fault_probability > 0
+                or any(self.model_spread.values()) or self.sim_to_real)
 
 
 @dataclass(frozen=True)
@@ -129,11 +173,21 @@ class World:
     current: CurrentProfile | None
     fault: ThrusterFault | None
     model: ModelScale
+    thruster_lag_s: float | None = None
+    """Drawn thruster lag, s (None: the env's)."""
+    battery_volts: float | None = None
+    """Drawn battery voltage, V (None: nominal thrust limit)."""
+    control_delay_steps: int | None = None
+    """Drawn control delay, periods (None: the env's)."""
+    sensor_bias: tuple[float, ...] | None = None
+    """Drawn sensor offset on ``[z, phi, theta, w, p, q]`` (None: none beyond the env's)."""
 
     def describe(self) -> dict[str, Any]:
         return {"current": None if self.current is None else self.current.describe(),
                 "fault": None if self.fault is None else dataclasses.asdict(self.fault),
-                "model": self.model.as_dict()}
+                "model": self.model.as_dict(), "thruster_lag_s": self.thruster_lag_s,
+                "battery_volts": self.battery_volts, "control_delay_steps": self.control_delay_steps,
+                "sensor_bias": None if self.sensor_bias is None else list(self.sensor_bias)}
 
 
 def draw_world(
@@ -141,7 +195,8 @@ def draw_world(
     actuated: Sequence[int], base_model: ModelScale,
 ) -> World:
     """One :class:`World`; the number of draws is fixed whatever is drawn, so a change of one
-    setting does not shift the others' random streams."""
+    setting does not shift the others' random streams. The sim-to-real block (9 draws) comes
+    last and only when one of its ranges is set, so configs without it keep their streams."""
     u = rng.random(8).tolist()
     signs = rng.random(6).tolist()
     gm_seed = int(rng.integers(2**31 - 1))
@@ -161,7 +216,23 @@ def draw_world(
     for key, d in zip(MODEL_SCALE_KEYS, draws):
         s = spec.model_spread.get(key, 0.0)
         scales[key] = getattr(base_model, key) * (1.0 - s + 2.0 * s * d)
-    return World(current, fault, ModelScale(**scales))
+    lag = volts = delay = bias = None
+    if spec.sim_to_real:
+        v = rng.random(9)
+        if spec.thruster_lag_s is not None:
+            lag = _between(spec.thruster_lag_s, float(v[0]))
+        if spec.battery_volts is not None:
+            volts = _between(spec.battery_volts, float(v[1]))
+        if spec.control_delay_steps is not None:
+            lo, hi = spec.control_delay_steps
+            delay = min(lo + int(v[2] * (hi - lo + 1)), hi)
+        if spec.sensor_bias is not None:
+            bias = tuple(w * (2.0 * float(d) - 1.0) for w, d in zip(spec.sensor_bias, v[3:]))
+    return World(current, fault, ModelScale(**scales), lag, volts, delay, bias)
+
+
+def _between(pair: tuple[float, float], u: float) -> float:
+    return pair[0] + u * (pair[1] - pair[0])
 
 
 def _current(kind: str, size: float, u: float, signs: list[float], seed: int, spec: DomainRandomisation,

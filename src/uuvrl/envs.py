@@ -38,7 +38,7 @@ from uuvrl.tasks import SCENARIOS, TASK_STATE_NAMES, Task, get_task, task_state_
 from uuvrl.tasks.base import REWARD_TERMS, TaskKernels
 from uuvrl.tasks.ids import env_registrations
 from uuvrl.thrusters import ThrusterFault
-from uuvrl.vehicles import Vehicle, get_vehicle
+from uuvrl.vehicles import BATTERY_VEHICLES, Vehicle, get_vehicle
 from uuvrl.vehicles.perturb import ModelScale, scaled_vehicle
 
 FloatArray = NDArray[np.float64]
@@ -176,6 +176,10 @@ class EpisodeEngine:
                              f"per env (UUVEnv or a vector env of 1), got {n}")
         if not self.model_scale.nominal:
             self.vehicle = scaled_vehicle(self.vehicle.name, self.model_scale)
+        if self.domain is not None and self.domain.battery_volts is not None \
+                and self.vehicle.name not in BATTERY_VEHICLES:
+            raise ValueError(f"option 'domain.battery_volts' needs a vehicle with T200 thrusters "
+                             f"{sorted(BATTERY_VEHICLES)}, got {self.vehicle.name!r}")
         self.runaway = None if cfg.runaway is None else runaway_bounds(cfg.runaway)
         self.world: World | None = None
         """This episode's draw under ``domain`` (None without it)."""
@@ -209,10 +213,20 @@ class EpisodeEngine:
                                        faults=_parse_faults(cfg.faults), thruster_lag_s=float(lag))
         except ValueError as err:
             text = str(err)
-            if not text.startswith("option"):
+            if text.startswith("thruster_lag_s"):
+                text = f"option {text}"
+            elif not text.startswith("option"):
                 text = f"option 'faults'/'substeps': {text}"
             raise ValueError(text) from None
+        if self.domain is not None and self.domain.thruster_lag_s is not None:
+            lo, hi = self.domain.thruster_lag_s
+            floor = self.simulator.substep_s / 2.0
+            if hi > 0 and lo < floor:
+                raise ValueError(f"option 'domain.thruster_lag_s' = {[lo, hi]}: every drawn lag must be at "
+                                 f"least half the RK4 sub-step ({floor:.6g} s), so the low end must be "
+                                 f">= {floor:.6g} s (or the range [0, 0])")
         self._base_current, self._base_faults = current, self.simulator.faults.faults
+        self._base_lag = float(lag)
         self.state_idx = task_state_indices(self.vehicle)
         self.actuated = actuated_thrusters(self.vehicle, bool(cfg.use_horizontal))
         self.limit_n = np.array(self.vehicle.thrust_limit_n, dtype=np.float64)  # writable: one kernel type
@@ -343,9 +357,18 @@ class EpisodeEngine:
         params = None
         if self.domain.model_spread:
             params = scaled_vehicle(self.vehicle.name, world.model).params
+        limit = self.limit_n
+        if world.battery_volts is not None:  # the produced thrust saturates lower, never higher
+            limit = np.minimum(self.limit_n, BATTERY_VEHICLES[self.vehicle.name](world.battery_volts))
         self.simulator.set_conditions(
             params=params, faults=faults,
-            current=world.current if world.current is not None else self._base_current)
+            current=world.current if world.current is not None else self._base_current,
+            thrust_limit_n=limit,
+            thruster_lag_s=self._base_lag if world.thruster_lag_s is None else world.thruster_lag_s)
+        if self.domain.control_delay_steps is not None:
+            self.delay.set_delay(int(world.control_delay_steps or 0))
+        if world.sensor_bias is not None:
+            self.sensors.set_bias(sensor_bias(self.config.sensor_bias) + np.asarray(world.sensor_bias))
         self.world = world
 
     def step(

@@ -62,10 +62,18 @@ class Sensors:
         self.state_cols = np.asarray(state_idx)[reads[self.obs_entries]]
         """Column of the vehicle state each of those entries reads."""
         self.noise_std = noise_std[self.obs_entries]
-        self.obs_bias = np.zeros(len(reads), dtype=np.float32)
-        self.obs_bias[self.obs_entries] = bias[reads[self.obs_entries]]
+        self._reads = reads
+        self._state_idx = np.asarray(state_idx)
+        self.set_bias(bias)
+
+    def set_bias(self, bias: FloatArray) -> None:
+        """Replace the offset on ``[z, phi, theta, w, p, q]`` (6,) (a new episode's draw)."""
+        bias = np.asarray(bias, dtype=np.float64)
+        self.bias = bias
+        self.obs_bias = np.zeros(len(self._reads), dtype=np.float32)
+        self.obs_bias[self.obs_entries] = bias[self._reads[self.obs_entries]]
         self.biased = bool(np.any(bias != 0))
-        self._bias_cols = np.asarray(state_idx)[np.flatnonzero(bias)]
+        self._bias_cols = self._state_idx[np.flatnonzero(bias)]
         self._bias_vals = bias[np.flatnonzero(bias)]
 
     def add_bias(self, obs: NDArray[np.float32]) -> None:
@@ -91,6 +99,13 @@ class DelayLine:
     def __init__(self, n: int, n_act: int, d: int) -> None:
         self.d = d
         self._buf = np.zeros((n, d, n_act))
+        self._head = 0
+
+    def set_delay(self, d: int) -> None:
+        """Hold actions ``d`` periods from now on, pending ones dropped (a new episode's draw)."""
+        n, _, n_act = self._buf.shape
+        self.d = int(d)
+        self._buf = np.zeros((n, self.d, n_act))
         self._head = 0
 
     def push(self, actions: FloatArray) -> FloatArray:

@@ -229,8 +229,6 @@ class Simulator:
     ) -> None:
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be a finite number > 0, got {dt!r}")
-        if not (math.isfinite(thruster_lag_s) and thruster_lag_s >= 0):
-            raise ValueError(f"thruster_lag_s must be >= 0, got {thruster_lag_s!r}")
         self.vehicle = vehicle
         self.dt = float(dt)
         if substeps is None:
@@ -238,11 +236,11 @@ class Simulator:
         if int(substeps) < 1:
             raise ValueError(f"substeps must be >= 1, got {substeps!r}")
         self.substeps = int(substeps)
+        self.thruster_lag_s = self._checked_lag(thruster_lag_s)
         self.current = make_current(current)
         self.faults = FaultModel(faults, vehicle.n_thrusters)
-        self.thruster_lag_s = float(thruster_lag_s)
         self._threads = _resolve_threads(threads)
-        h = self.dt / self.substeps
+        h = self.substep_s
         self._stage_offsets = np.arange(2 * self.substeps + 1) * (h / 2.0)
         self._zero_cache: dict[tuple[int, ...], FloatArray] = {}
         # rows: limit, fault gain, fault offset, fault onset (inf: never) per thruster
@@ -258,11 +256,13 @@ class Simulator:
 
     def set_conditions(
         self, *, params: FloatArray | None = None, current: CurrentProfile | str | None = None,
-        faults: Sequence[ThrusterFault] | None = None,
+        faults: Sequence[ThrusterFault] | None = None, thrust_limit_n: Any = None,
+        thruster_lag_s: float | None = None,
     ) -> None:
         """Swap what may change between episodes of one vehicle kind (domain randomisation):
         the model's parameter vector (the vehicle's layout, e.g. from
-        :func:`uuvrl.vehicles.perturb.scaled_vehicle`), the current, the thruster faults. None
+        :func:`uuvrl.vehicles.perturb.scaled_vehicle`), the current, the thruster faults, the
+        saturation limit per thruster (N; scalar or one per thruster), the thruster lag (s). None
         keeps that part as it is."""
         if params is not None:
             vec = np.array(params, dtype=np.float64)
@@ -276,6 +276,31 @@ class Simulator:
         if faults is not None:
             self.faults = FaultModel(faults, self.vehicle.n_thrusters)
             self._thr[1:] = np.stack([self.faults.gain, self.faults.offset_n, self.faults.onset_s])
+        if thrust_limit_n is not None:
+            lim = np.broadcast_to(np.asarray(thrust_limit_n, dtype=np.float64), (self.vehicle.n_thrusters,))
+            if not (np.isfinite(lim).all() and (lim > 0).all()):
+                raise ValueError(f"thrust_limit_n must be finite and > 0, got {thrust_limit_n!r}")
+            self._thr[0] = lim
+        if thruster_lag_s is not None:
+            self.thruster_lag_s = self._checked_lag(thruster_lag_s)
+
+    @property
+    def substep_s(self) -> float:
+        """The RK4 sub-step h = dt / substeps, s."""
+        return self.dt / self.substeps
+
+    def _checked_lag(self, lag_s: float) -> float:
+        """``lag_s`` as a float: 0 (no lag) or at least half the sub-step h. The lag's equation
+        f' = (applied - f) / lag is integrated with the state, and RK4 diverges on it once
+        h / lag exceeds 2.79; h / 2 keeps a margin (a lag near 0 would make the state NaN)."""
+        if not (math.isfinite(lag_s) and lag_s >= 0):
+            raise ValueError(f"thruster_lag_s must be >= 0, got {lag_s!r}")
+        h = self.substep_s
+        if 0 < lag_s < 0.5 * h:
+            raise ValueError(f"thruster_lag_s = {lag_s!r} s is below half the RK4 sub-step "
+                             f"({h:.6g} s = dt {self.dt:g} s / {self.substeps} substeps); allowed: "
+                             f"0 (no lag) or >= {0.5 * h:.6g} s")
+        return float(lag_s)
 
     @property
     def params(self) -> FloatArray:

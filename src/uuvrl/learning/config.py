@@ -97,12 +97,16 @@ class EnvConfig:
         "settings of the task's reward and reference (e.g. thrust_unit: normalised, weights; "
         "docs/envs.md); {} = the task's defaults")})
     domain: dict[str, Any] = field(default_factory=dict, metadata={"doc": (
-        "per-episode draws of current, thruster fault and model mismatch (uuvrl.domain; e.g. "
-        "current_probability: 0.5, model_spread: {mass: 0.2}); {} = every episode the same")})
+        "per-episode draws of current, thruster fault, model mismatch and sim-to-real conditions "
+        "(uuvrl.domain; e.g. current_probability: 0.5, model_spread: {mass: 0.2}, battery_volts: "
+        "[13.5, 16.8]); {} = every episode the same")})
     model_scale: dict[str, Any] = field(default_factory=dict, metadata={"doc": (
         "fixed model mismatch: multipliers mass, added_mass, damping, buoyancy; {} = nominal")})
     runaway: tuple[float, float] | None = _f(
         None, "[depth_m, angle_rad]: truncate an episode once an error exceeds these; null = never")
+    obs_noise_std: tuple[float, ...] = _f(
+        (0.0,), "std of Gaussian noise on the observation: one number, or one per entry (docs/envs.md)",
+        0, 100)
 
     def __post_init__(self) -> None:
         try:  # any spelling of the task (task1, 1, depth-attitude) is stored as its key
@@ -146,6 +150,9 @@ class EnvConfig:
                 kw[name] = dict(getattr(self, name))
         if self.runaway is not None:
             kw["runaway"] = list(self.runaway)
+        if any(self.obs_noise_std):
+            noise = list(self.obs_noise_std)
+            kw["obs_noise_std"] = noise[0] if len(noise) == 1 else noise
         return kw
 
     @property
@@ -437,7 +444,9 @@ def _coerce(value: Any, tp: Any, key: str) -> Any:
                                  "names to numbers")
         return dict(value)
     if origin is tuple:
-        if isinstance(value, str):  # a single fault spec or name is a one-element list
+        one_number = isinstance(value, (int, float)) and not isinstance(value, bool) \
+            and typing.get_args(tp)[-1] is Ellipsis  # one number for all entries
+        if isinstance(value, str) or one_number:  # a single fault spec or name: a one-element list
             value = [value]
         if not isinstance(value, (list, tuple)):
             raise bad

@@ -29,6 +29,17 @@ def get_vehicle(name: str) -> Vehicle:
         raise ValueError(f"unknown vehicle {name!r}; choose one of {sorted(_FACTORIES)}") from None
 
 
+def _bluerov2_limit(volts: float) -> float:
+    from uuvrl.vehicles.bluerov2 import bluerov2_thrust_limit_n
+
+    return bluerov2_thrust_limit_n(volts)
+
+
+BATTERY_VEHICLES: dict[str, Callable[[float], float]] = {"bluerov2-heavy": _bluerov2_limit}
+"""Vehicles whose thrust limit follows the battery voltage: name -> limit per thruster (N) at a
+voltage (V), from the T200 curve (``domain.battery_volts``)."""
+
+
 def _load_optional() -> None:
     if "bluerov2-heavy" not in _FACTORIES:
         try:
@@ -38,4 +49,5 @@ def _load_optional() -> None:
         _FACTORIES["bluerov2-heavy"] = bluerov2_heavy
 
 
-__all__ = ["OdinParams", "Vehicle", "get_vehicle", "odin", "register_vehicle", "vehicle_names"]
+__all__ = ["BATTERY_VEHICLES", "OdinParams", "Vehicle", "get_vehicle", "odin", "register_vehicle",
+           "vehicle_names"]

@@ -19,6 +19,7 @@ uses the opposite sign on every motor: its positive motor output is our negative
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -128,8 +129,13 @@ def bluerov2_heavy_params(
 def bluerov2_thrust_limit_n(volts: float = 16.0) -> float:
     """Symmetric per-thruster limit, N: the smaller magnitude of the T200's reverse and forward
     bollard thrust at ``volts`` (at 16 V: 39.9 N reverse vs 51.5 N forward, so 39.9 N)."""
-    lo, hi = T200Curve().max_thrust_n(volts)
+    lo, hi = _t200().max_thrust_n(volts)
     return float(min(abs(lo), abs(hi)))
+
+
+@functools.lru_cache(maxsize=1)
+def _t200() -> T200Curve:
+    return T200Curve()  # read once: the limit is asked for at every episode of a battery draw
 
 
 def bluerov2_heavy(volts: float = 16.0, params: RigidBodyParams | None = None) -> Vehicle:
