@@ -75,6 +75,9 @@ LOOP_STATES: tuple[str, ...] = ("z", "phi", "theta")
 """Measured state of each loop: depth, roll, pitch."""
 LOOP_TAU: tuple[str, ...] = ("Z", "K", "M")
 """Generalised-force channel each loop commands."""
+SETTLING_READING: dict[str, Reading] = {"bluerov2-heavy": "newton"}
+"""Task 1's reading per vehicle where the task's default (``normalized``) does not settle: on
+the BlueROV2 Heavy it limit-cycles in roll and pitch at 10-20 Hz (docs/deploy.md)."""
 
 
 @dataclass(frozen=True)
@@ -370,6 +373,17 @@ class PIDController:
             raise ValueError("cannot tell the env's task; pass task='depth-attitude' or 'depth-tracking'")
         return cls.paper(name, base.vehicle, float(base.dt), reading,
                          getattr(base, "actuated_thrusters", None), **overrides)
+
+    @classmethod
+    def expert_for_env(cls, env: Any) -> PIDController:
+        """The paper's PID as the learners' expert and reference on ``env``: :meth:`for_env` in
+        the reading that settles on the env's vehicle (:data:`SETTLING_READING`; the task's
+        default elsewhere). The learners' ``paper`` expert, the residual's ``pid`` base and the
+        validation's reference PID are this one."""
+        base = env.unwrapped
+        task = getattr(getattr(base, "task", None), "name", None)
+        reading = SETTLING_READING.get(base.vehicle.name) if task == "depth-attitude" else None
+        return cls.for_env(env, reading)
 
     @property
     def n_envs(self) -> int:

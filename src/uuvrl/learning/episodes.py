@@ -39,13 +39,14 @@ def make_learner_env(cfg: Config, **overrides: Any) -> gymnasium.Env:
 
 
 def make_expert(env: gymnasium.Env, name: str) -> Controller:
-    """The imitation expert for the env's task at the env's dt: ``paper`` (= ``pid``, the paper's
-    PID) or any named controller of :mod:`uuvrl.controllers.registry` (``pid-tuned``, ``lqr``,
-    ``mpc``, with options as ``NAME:KEY=VALUE,...``)."""
+    """The imitation expert for the env's task at the env's dt: ``paper`` (the paper's PID, in
+    the reading that settles on the env's vehicle: :meth:`PIDController.expert_for_env`) or any
+    named controller of :mod:`uuvrl.controllers.registry` (``pid-tuned``, ``lqr``, ``mpc``, with
+    options as ``NAME:KEY=VALUE,...``)."""
     from uuvrl.controllers.registry import controller_for_env, controller_names, is_controller_spec
 
     if name == "paper":
-        return PIDController.for_env(env)
+        return PIDController.expert_for_env(env)
     if not is_controller_spec(name):
         raise ValueError(f"train.expert {name!r} is not known; allowed: 'paper' or one of "
                          f"{controller_names()} (with options as NAME:KEY=VALUE,...)")

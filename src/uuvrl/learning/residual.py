@@ -73,7 +73,7 @@ class ResidualPIDEnv(gymnasium.Wrapper):  # type: ignore[type-arg]
         if not (math.isfinite(scale) and scale > 0):
             raise ValueError(f"residual scale must be a finite number > 0, got {scale!r}")
         self.scale = float(scale)
-        self.pid = pid if pid is not None else PIDController.for_env(env)
+        self.pid = pid if pid is not None else PIDController.expert_for_env(env)
         self._obs: Any = None
         self._info: Any = None
         self.last_base: np.ndarray | None = None
@@ -135,9 +135,10 @@ def make_residual_td3(obs_dim: int, act_dim: int, cfg: Config, seed: int) -> Res
 
 def base_controller(env: gymnasium.Env, spec: str) -> Controller:  # type: ignore[type-arg]
     """The base a residual run corrects, for ``env``: ``pid`` is the paper's PID of the env's
-    task (:meth:`PIDController.for_env`), any other spec the registry's controller."""
+    task in the reading that settles on the env's vehicle (:meth:`PIDController.expert_for_env`),
+    any other spec the registry's controller."""
     if spec == "pid":
-        return PIDController.for_env(env)
+        return PIDController.expert_for_env(env)
     from uuvrl.controllers.registry import controller_for_env
 
     return controller_for_env(spec, env)
@@ -153,7 +154,7 @@ def policy_fields(env: gymnasium.Env, cfg: Config) -> dict[str, Any]:  # type: i
     spec = cfg.algo.residual_base
     entry: dict[str, Any] = {"base": spec, "scale": float(cfg.algo.residual_scale)}
     if spec == "pid":
-        pid = env.pid if isinstance(env, ResidualPIDEnv) else PIDController.for_env(env)
+        pid = env.pid if isinstance(env, ResidualPIDEnv) else PIDController.expert_for_env(env)
         entry["pid_reading"] = pid.config.reading  # type: ignore[attr-defined]
     return {"residual": {**entry, "mapping": RESIDUAL_MAPPING}}
 
