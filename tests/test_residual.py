@@ -285,3 +285,19 @@ def test_residual_base_is_checked() -> None:
         _cfg(residual_base="lqr:fault_aware=true")
     with pytest.raises(ValueError, match=r"algo\.residual_base.*no option 'gain'"):
         _cfg(residual_base="lqr:gain=3")
+
+
+def test_learners_paper_pid_takes_the_reading_that_settles_on_the_vehicle() -> None:
+    """ODIN keeps task 1's default (normalized) reading; on the BlueROV2 Heavy, where it
+    limit-cycles, the expert, the residual's pid base and policy.json use the newton reading."""
+    from uuvrl.learning.episodes import make_expert
+    from uuvrl.learning.residual import policy_fields
+
+    odin = make_env(Config())
+    assert make_expert(odin, "paper").config.reading == "normalized"  # type: ignore[attr-defined]
+    rov_cfg = apply_overrides(Config(), ["env.id=uuvrl/BlueROV2DepthAttitude-v0", "algo.name=residual-td3"])
+    rov = make_env(rov_cfg)
+    assert make_expert(rov, "paper").config.reading == "newton"  # type: ignore[attr-defined]
+    assert policy_fields(rov, rov_cfg)["residual"]["pid_reading"] == "newton"
+    task2 = make_env(apply_overrides(Config(), ["env.task=task2"]))
+    assert make_expert(task2, "paper").config.reading == "newton"  # task 2's own default
