@@ -22,6 +22,21 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fault", action="append", default=[], metavar="MOTOR:EFFICIENCY[@ONSET]",
                    help="thruster fault on an ArduSub motor, e.g. 4:0.5 (repeatable)")
     p.add_argument("--battery-volts", type=float, default=16.0)
+    p.add_argument("--model-scale", default=None, metavar="KEY=X,...",
+                   help="model mismatch: multipliers mass, added_mass, damping, buoyancy, "
+                        "e.g. mass=1.2,damping=0.8")
+    p.add_argument("--thruster-lag", type=float, default=0.0, metavar="S",
+                   help="first-order thruster lag, s (default 0)")
+    p.add_argument("--depth-noise", type=float, default=0.0, metavar="M", help="std of the depth noise, m")
+    p.add_argument("--depth-bias", type=float, default=0.0, metavar="M", help="depth sensor offset, m")
+    p.add_argument("--attitude-noise", type=float, default=0.0, metavar="RAD",
+                   help="std of the attitude noise")
+    p.add_argument("--attitude-bias", default="0,0", metavar="ROLL,PITCH", help="attitude offsets, rad")
+    p.add_argument("--rate-noise", type=float, default=0.0, metavar="RAD/S",
+                   help="std of the body-rate noise")
+    p.add_argument("--velocity-noise", type=float, default=0.0, metavar="M/S",
+                   help="std of the velocity noise")
+    p.add_argument("--sensor-seed", type=int, default=0, help="seed of the sensor noise")
     p.add_argument("--physics-dt", type=float, default=0.01, help="integration step, s")
     p.add_argument("--rc-override-time", type=float, default=3.0,
                    help="RC_OVERRIDE_TIME at boot: overrides older than this -> neutral, s")
@@ -40,7 +55,7 @@ def _raise_interrupt(signum: int, frame: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     from uuvrl.hardware.mavlink_link import MavLink, MavutilTransport, WallClock
     from uuvrl.hardware.signing import load_key
-    from uuvrl.hardware.sitl import SitlTwin, TwinConfig
+    from uuvrl.hardware.sitl import SensorModel, SitlTwin, TwinConfig, parse_model_scale
     from uuvrl.io import write_table_csv
 
     initial = None
@@ -52,9 +67,16 @@ def run(args: argparse.Namespace) -> int:
     params: dict[str, float] = {"RC_OVERRIDE_TIME": args.rc_override_time}
     if args.passthrough:
         params.update({f"SERVO{n}_FUNCTION": 58.0 + n for n in range(1, 9)})
-    cfg = TwinConfig(vehicle=args.vehicle, physics_dt_s=args.physics_dt, initial_state=initial,
-                     current=args.current, faults=tuple(args.fault), battery_volts=args.battery_volts,
-                     params=params)
+    try:
+        bias = [float(v) for v in args.attitude_bias.split(",")]
+        sensors = SensorModel(args.depth_noise, args.depth_bias, args.attitude_noise, tuple(bias),  # type: ignore[arg-type]
+                              args.rate_noise, args.velocity_noise, args.sensor_seed)
+        cfg = TwinConfig(vehicle=args.vehicle, physics_dt_s=args.physics_dt, initial_state=initial,
+                         current=args.current, faults=tuple(args.fault), battery_volts=args.battery_volts,
+                         params=params, model_scale=parse_model_scale(args.model_scale),
+                         thruster_lag_s=args.thruster_lag, sensors=sensors)
+    except ValueError as err:
+        raise CLIError(str(err)) from None
     key = load_key(args.signing_key) if args.signing_key else None
     transport = MavutilTransport(args.connection, allow_remote=args.allow_remote)
     link = MavLink(transport, cfg.system_id, cfg.component_id, signing_key=key)

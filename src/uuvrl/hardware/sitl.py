@@ -19,8 +19,14 @@ overridden value of that RC channel, or neutral if the last override is older th
 ``RC_OVERRIDE_TIME`` (s; ArduPilot's default 3 s) or the channel was released; with any other
 function (e.g. ArduSub's ``Motor1..8`` = 33..40, driven by a pilot the twin does not have)
 neutral. The thrust is ``ARDUSUB_MOTOR_SIGN[n] * MOT_n_DIRECTION * T200(pwm, volts)`` in our
-convention (positive along the thruster direction), then the simulator (saturation, faults,
-currents) does the rest.
+convention (positive along the thruster direction), then the simulator (saturation, thruster
+lag, faults, currents) does the rest.
+
+The twin can be a vehicle that is not the model a controller was designed on: ``model_scale``
+(mass, added mass, damping, buoyancy multipliers, :mod:`uuvrl.vehicles.perturb`), a thruster lag,
+and sensors with Gaussian noise and a constant bias (:class:`SensorModel`) on what it reports:
+depth (pressure and the depth estimate), roll and pitch, body rates and velocities. The
+integrated state, its ``history`` and ``--log`` stay the true ones.
 """
 
 from __future__ import annotations
@@ -43,6 +49,7 @@ from uuvrl.tasks import task_state_indices
 from uuvrl.thrusters import T200Curve, ThrusterFault
 from uuvrl.vehicles import get_vehicle
 from uuvrl.vehicles.bluerov2 import ARDUSUB_MOTOR_SIGN
+from uuvrl.vehicles.perturb import ModelScale, scaled_vehicle
 from uuvrl.vehicles.rigid_body import Rzyx
 
 FloatArray = NDArray[np.float64]
@@ -79,6 +86,33 @@ def default_params(surface_pressure_hpa: float = 1013.25) -> dict[str, float]:
 
 
 @dataclass(frozen=True)
+class SensorModel:
+    """Noise (Gaussian std, per message) and bias (constant) of what the twin reports."""
+
+    depth_noise_m: float = 0.0
+    depth_bias_m: float = 0.0
+    attitude_noise_rad: float = 0.0
+    """Std of the roll and pitch (and yaw) estimate's noise."""
+    attitude_bias_rad: tuple[float, float] = (0.0, 0.0)
+    """Constant roll and pitch offsets of the attitude estimate (an AHRS level error)."""
+    rate_noise_radps: float = 0.0
+    velocity_noise_mps: float = 0.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("depth_noise_m", "attitude_noise_rad", "rate_noise_radps", "velocity_noise_mps"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"sensors.{name} must be a number >= 0, got {v!r}")
+        bias = tuple(float(b) for b in self.attitude_bias_rad)
+        if len(bias) != 2 or not all(math.isfinite(b) and abs(b) < 1.0 for b in bias) \
+                or not (math.isfinite(self.depth_bias_m) and abs(self.depth_bias_m) < 100.0):
+            raise ValueError(f"sensors: depth_bias_m must be finite and attitude_bias_rad two "
+                             f"angles below 1 rad, got {self.depth_bias_m!r}, {self.attitude_bias_rad!r}")
+        object.__setattr__(self, "attitude_bias_rad", bias)
+
+
+@dataclass(frozen=True)
 class TwinConfig:
     """Settings of the twin (``uuvrl sitl`` options)."""
 
@@ -96,6 +130,12 @@ class TwinConfig:
     """Thruster faults like ``"4:0.5"`` (1-based ArduSub motor numbers)."""
     battery_volts: float = 16.0
     """Battery voltage the twin's thrusters run at and that ``SYS_STATUS`` reports, V."""
+    model_scale: Mapping[str, float] = field(default_factory=dict)
+    """Multipliers ``mass``, ``added_mass``, ``damping``, ``buoyancy`` of the twin's model ({}: nominal)."""
+    thruster_lag_s: float = 0.0
+    """First-order lag from the ESC's thrust to the produced thrust, s (0: none)."""
+    sensors: SensorModel = field(default_factory=SensorModel)
+    """Noise and bias of the reported depth, attitude, rates and velocities."""
     surface_pressure_hpa: float = 1013.25
     """Pressure at the surface (reported as ``BARO2_GND_PRESS``), hPa."""
     system_id: int = 1
@@ -145,9 +185,13 @@ class SitlTwin:
         faults = [ThrusterFault.parse(f) for f in cfg.faults]
         if cfg.single_thread:
             numba.set_num_threads(1)
-        self.sim = Simulator(self.vehicle, dt=cfg.physics_dt_s,
+        scale = ModelScale.from_mapping(cfg.model_scale)
+        plant = self.vehicle if scale.nominal else scaled_vehicle(cfg.vehicle, scale)
+        self.sim = Simulator(plant, dt=cfg.physics_dt_s,
                              current=make_current(cfg.current or "none", **dict(cfg.current_params)),
-                             faults=faults)
+                             faults=faults, thruster_lag_s=cfg.thruster_lag_s)
+        self._lagged = np.zeros((1, self.vehicle.n_thrusters))
+        self._noise = np.random.default_rng(cfg.sensors.seed)
         self.curve = T200Curve()
         self.x = np.zeros((1, self.vehicle.n_state))
         if cfg.initial_state is not None:
@@ -196,8 +240,9 @@ class SitlTwin:
                 break
             self._update_outputs()
             res = self.sim.step(self.x, self.thrust_n[None, :], np.array([self.t - self.t0]),
-                                step_index=self.step_count)
+                                step_index=self.step_count, thrust_state_n=self._lagged)
             self.x = res.state
+            self._lagged = res.thrust_state_n
             self.step_count += 1
             self.t = self.t0 + self.step_count * dt
             self.history.append((self.t, self.x[0].copy(), self.pwm_us.copy()))
@@ -345,6 +390,17 @@ class SitlTwin:
         p, q, r = (float(x[v.state_index(n)]) for n in ("p", "q", "r"))
         nu_lin = np.array([x[v.state_index(n)] for n in ("u", "v", "w")])
         v_ned = Rzyx(phi, theta, psi) @ nu_lin
+        sen = self.config.sensors
+        if kind == "ATTITUDE":
+            e = self._noise.standard_normal(6)
+            phi += sen.attitude_bias_rad[0] + sen.attitude_noise_rad * e[0]
+            theta += sen.attitude_bias_rad[1] + sen.attitude_noise_rad * e[1]
+            psi += sen.attitude_noise_rad * e[2]
+            p, q, r = (w + sen.rate_noise_radps * ei for w, ei in zip((p, q, r), e[3:]))
+        elif kind in ("SCALED_PRESSURE2", "GLOBAL_POSITION_INT", "VFR_HUD"):
+            e = self._noise.standard_normal(4)
+            z += sen.depth_bias_m + sen.depth_noise_m * e[0]
+            v_ned = v_ned + sen.velocity_noise_mps * e[1:]
         boot_ms = round((self.t - self.t0) * 1000.0) & 0xFFFFFFFF
         heading = math.degrees(psi) % 360.0
         if kind == "HEARTBEAT":
@@ -372,9 +428,28 @@ class SitlTwin:
                                                        *raw))
 
 
+def parse_model_scale(text: str | None) -> dict[str, float]:
+    """``mass=1.2,damping=0.8`` as a mapping (checked by :class:`ModelScale`); None or "" -> {}."""
+    if not text:
+        return {}
+    out: dict[str, float] = {}
+    for part in text.split(","):
+        key, sep, value = part.partition("=")
+        try:
+            out[key.strip()] = float(value)
+        except ValueError:
+            sep = ""
+        if not sep:
+            raise ValueError(f"--model-scale {text!r}: expected KEY=NUMBER,... with keys "
+                             f"mass, added_mass, damping, buoyancy")
+    ModelScale.from_mapping(out)  # names an unknown key or a value out of range
+    return out
+
+
 def _param_name(raw: str | bytes) -> str:
     text = raw.decode(errors="replace") if isinstance(raw, bytes) else str(raw)
     return text.split("\x00")[0]
 
 
-__all__ = ["DEFAULT_RATES_HZ", "MODE_MANUAL", "SitlTwin", "TwinConfig", "default_params"]
+__all__ = ["DEFAULT_RATES_HZ", "MODE_MANUAL", "SensorModel", "SitlTwin", "TwinConfig", "default_params",
+           "parse_model_scale"]
