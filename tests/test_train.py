@@ -239,7 +239,11 @@ def test_behaviour_cloning_of_the_pid_tracks_depth_like_the_pid() -> None:
     from uuvrl.learning.replay import ReplayBuffer
 
     torch.set_num_threads(1)
-    env = gymnasium.make("uuvrl/DepthAttitude-v0", scenario="random", max_steps=300)
+    # demonstrations that visit the test's region: with early termination and uniform starts the
+    # paper's start (deep descent, roll and pitch of 1 rad) is almost never seen, and a clone that
+    # never saw it may or may not get there (it depended on library versions' rounding)
+    env = gymnasium.make("uuvrl/DepthAttitude-v0", scenario="random", max_steps=300,
+                         early_termination=False, task_params={"far_start_probability": 0.3})
     pid = PIDController.for_env(env)
     rb = ReplayBuffer(12_000, 6, 4, seed=0)
     for ep in range(40):
