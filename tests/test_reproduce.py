@@ -164,7 +164,8 @@ def test_quick_campaign_end_to_end_resumes_and_re_renders(tmp_path: Path, capsys
         for algo, d in div.items():  # the count is the seeds above 0.5 m in the error table
             for e in tables[task]["errors"]:
                 if e["algorithm"] == algo and e["channel"] == "z":
-                    assert len(d["diverged"][e["scenario"]]) == sum(v > 0.5 for v in e["values"])
+                    # NaN (no error in the window) counts as diverged, as the report says
+                    assert len(d["diverged"][e["scenario"]]) == sum(not v <= 0.5 for v in e["values"])
     capsys.readouterr()
 
     # seeds were trained as batches; each seed is still a run of its own
