@@ -149,3 +149,17 @@ def test_cli_tank_test_writes_report_and_refuses_bad_input_first(
     report = (out / "REPORT.md").read_text()
     assert "| paper, real tank (IL-TD3) |" in report and "## current" in report
     assert (out / "flight-nominal.png").stat().st_size > 10_000
+
+
+def test_actor_origin_names_the_checkpoint_a_run_folder_holds(tmp_path: Path) -> None:
+    from uuvrl.hardware.tank_test import actor_origin
+
+    run = tmp_path / "seed-0"
+    (run / "last").mkdir(parents=True)
+    header = "episode,env_steps,phase,score,depth_mae_m,attitude_mae_rad,thrust_abs_n,pid_depth_mae_m," \
+             "pid_attitude_mae_rad,pid_thrust_abs_n,best"
+    rows = ["0,0,init,0.52,0,0,0,0,0,0,1", "5,600,rl,0.48,0,0,0,0,0,0,1", "10,1200,rl,0.61,0,0,0,0,0,0,0"]
+    (run / "validation.csv").write_text("\n".join([header, *rows]) + "\n")
+    assert actor_origin(str(run)) == {"checkpoint": "best", "episode": 5, "score": 0.48}
+    assert actor_origin(str(run / "last")) == {"checkpoint": "last", "episode": 10, "score": 0.61}
+    assert actor_origin("pid") is None and actor_origin(str(tmp_path)) is None

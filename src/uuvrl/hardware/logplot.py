@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -61,12 +62,19 @@ def plot_log(path: str | Path, out_path: str | Path, title: str | None = None) -
         axes[3].legend(loc="best", fontsize=7, ncol=4)
     if title:
         fig.suptitle(title)
+    return save_figure(fig, out_path, 120)
+
+
+def save_figure(fig: Any, out_path: str | Path, dpi: int) -> Path:
+    """Lay out ``fig``, write it to ``out_path`` (folders made) and close it."""
+    import matplotlib.pyplot as plt
+
     fig.tight_layout()
     out = Path(out_path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=120)
+    fig.savefig(out, dpi=dpi)
     plt.close(fig)
     return out
 
 
-__all__ = ["plot_log", "read_log"]
+__all__ = ["plot_log", "read_log", "save_figure"]

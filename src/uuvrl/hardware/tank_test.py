@@ -31,6 +31,7 @@ The paper's tank numbers (:data:`PAPER_TANK`) sit beside them in the report.
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 import socket
@@ -43,6 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from uuvrl.hardware.deploy import DeployConfig, Deployment, deploy_controller
+from uuvrl.hardware.logplot import save_figure
 from uuvrl.hardware.mavlink_link import MavLink, MavutilTransport, SimClock
 from uuvrl.hardware.safety import SafetyLimits
 from uuvrl.hardware.sitl import SensorModel, SitlTwin, TwinConfig
@@ -140,6 +142,26 @@ def twin_config(condition: str, start: Sequence[float] = START) -> TwinConfig:
     return TwinConfig(vehicle=VEHICLE, initial_state=list(start), sensors=sensors, **spec)
 
 
+def actor_origin(spec: str) -> dict[str, Any] | None:
+    """Which checkpoint a run folder's actor is, from the run's ``validation.csv``: the best
+    (``best`` = 1, its episode and score; episode 0 is the untrained actor, for a residual its
+    base exactly) or, for a ``last/`` folder, the last; None for anything else."""
+    path = Path(spec)
+    if not path.is_dir():
+        return None
+    last = path.name == "last"
+    table = (path.parent if last else path) / "validation.csv"
+    if not table.is_file():
+        return None
+    with table.open(newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    if not rows or "best" not in rows[0]:
+        return None
+    row = rows[-1] if last else [r for r in rows if r["best"] == "1"][-1]
+    return {"checkpoint": "last" if last else "best", "episode": int(row["episode"]),
+            "score": float(row["score"])}
+
+
 def fly(controller: str, condition: str, settings: FlightSettings | None = None,
         log_path: str | Path | None = None, label: str | None = None) -> Flight:
     """Fly ``controller`` (a ``uuvrl deploy --controller`` spec: ``pid``, ``pid-tuned``, a run
@@ -175,7 +197,8 @@ def fly(controller: str, condition: str, settings: FlightSettings | None = None,
     flight.metrics = flight_metrics(t[end], state[end], thrust[end], pwm[end], s)
     flight.metrics.update({"cycles": result.cycles, "neutral_cycles": result.neutral_cycles,
                            "alarms": dict(result.alarms), "stop_reason": result.stop_reason,
-                           "controller_dt_s": float(adapter.controller.dt)})
+                           "controller_dt_s": float(adapter.controller.dt),
+                           "actor": actor_origin(controller)})
     return flight
 
 
@@ -231,12 +254,7 @@ def plot_condition(flights: Sequence[Flight], out_path: str | Path, settings: Fl
     axes[3].set_xlabel("time (s)")
     axes[3].grid(alpha=0.3)
     fig.suptitle(f"tank test on the twin: {flights[0].condition}" if flights else "tank test")
-    fig.tight_layout()
-    out = Path(out_path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
-    return out
+    return save_figure(fig, out_path, 110)
 
 
 def write_results(flights: Sequence[Flight], out_dir: str | Path, settings: FlightSettings,
@@ -265,6 +283,12 @@ def _fmt(v: Any, digits: int = 3) -> str:
     if v is None:
         return "never"
     return f"{float(v):.{digits}f}"
+
+
+def _short(spec: str) -> str:
+    """A controller spec as the report names it: a path by its last two parts."""
+    parts = Path(spec).parts
+    return "/".join(parts[-2:]) if len(parts) > 1 else spec
 
 
 def render_report(doc: Mapping[str, Any]) -> str:
@@ -314,8 +338,13 @@ def render_report(doc: Mapping[str, Any]) -> str:
             missed = [k for k, ok in met.items() if not ok]
             verdict = "missed: " + ", ".join(missed) if missed else "all met"
             safety = f"{f['neutral_cycles']} neutral; PWM {f['pwm_min_us']:.0f}-{f['pwm_max_us']:.0f}"
+            origin = f.get("actor")
+            which = ""
+            if origin:
+                which = (" (untrained: its base)" if origin["episode"] == 0 else
+                         f" ({origin['checkpoint']}, episode {origin['episode']})")
             lines.append(
-                f"| {f['label']} | {Path(f['controller']).name} | {_fmt(f['time_to_depth_s'], 2)} | "
+                f"| {f['label']} | {_short(f['controller'])}{which} | {_fmt(f['time_to_depth_s'], 2)} | "
                 f"{_fmt(f['depth_error_m'])} | {_fmt(f['pitch_error_rad'])} | {_fmt(f['roll_error_rad'])} | "
                 f"{_fmt(f['depth_oscillation_m'])} / {_fmt(f['pitch_oscillation_rad'])} / "
                 f"{_fmt(f['roll_oscillation_rad'])} | {f['thrust_abs_mean_n']:.1f} / "
@@ -323,5 +352,5 @@ def render_report(doc: Mapping[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-__all__ = ["BARS", "CONDITIONS", "PAPER_TANK", "Flight", "FlightSettings", "flight_metrics", "fly",
-           "meets_bars", "plot_condition", "render_report", "twin_config", "write_results"]
+__all__ = ["BARS", "CONDITIONS", "PAPER_TANK", "Flight", "FlightSettings", "actor_origin", "flight_metrics",
+           "fly", "meets_bars", "plot_condition", "render_report", "twin_config", "write_results"]
