@@ -3,7 +3,7 @@
 # reading that settles on this vehicle (newton; the normalized reading limit-cycles in roll and
 # pitch, docs/deploy.md), at 20 Hz (`uuvrl deploy --rate 20`) and the T200 limit at 16 V. The
 # sim-to-real conditions are those of task1-residual-td3.yaml (docs/deploy.md, "Training for the
-# real vehicle"). The recommended learner for this vehicle is task1-residual-td3.yaml.
+# real vehicle"). Not trained here yet (400 episodes at 4 updates per step).
 env:
   id: uuvrl/BlueROV2DepthAttitude-v0
   task: task1

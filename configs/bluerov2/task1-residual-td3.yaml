@@ -1,5 +1,7 @@
-# BlueROV2 Heavy, task 1 (depth and attitude), the recommended learner: residual TD3 on the PID
-# tuned on this vehicle's model (pid-tuned, newton reading; docs/baselines.md), the reward of the
+# BlueROV2 Heavy, task 1 (depth and attitude), the recommended learner family (residual TD3) on
+# the PID tuned on this vehicle's model (pid-tuned, newton reading; docs/baselines.md). Measured
+# (results/tank-test, 5 seeds): its correction does not yet beat the tuned PID it corrects (on
+# the twin it adds attitude oscillation), so fly the tuned PID for now. The reward is that of the
 # ODIN preset task1-residual-td3-abs.yaml (errors priced as Lambda . abs(e), F normalised), at
 # 20 Hz (fly it with `uuvrl deploy --rate 20`: at 10 Hz the tuned PID's roll and pitch loops
 # oscillate once the thrusters lag) and the T200 limit at 16 V (39.9 N per vertical thruster).
