@@ -70,6 +70,18 @@ def test_simulate_bad_x0(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> 
     assert "z,phi,theta,w,p,q" in capsys.readouterr().err
 
 
+def test_a_thruster_lag_the_integrator_cannot_take_names_the_flag(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    src = write_csv(tmp_path / "t.csv", "F1,F2,F3,F4\n0,0,0,0\n")
+    out = tmp_path / "o.csv"
+    rc = main(["simulate", "--thrust", str(src), "--thruster-lag", "0.001", "--out", str(out)])
+    assert rc == 2 and not out.exists()
+    assert re.search(r"--thruster-lag 0\.001: .*below half the RK4 sub-step", capsys.readouterr().err)
+    assert main(["sitl", "--thruster-lag", "0.001", "--duration", "0.1",
+                 "--connection", "udpout:127.0.0.1:14998"]) == 2
+    assert "--thruster-lag 0.001:" in capsys.readouterr().err
+
+
 def test_simulate_bluerov2_uses_its_own_state_names(tmp_path: Path) -> None:
     src = tmp_path / "thrust.csv"
     rows = np.zeros((20, 8))

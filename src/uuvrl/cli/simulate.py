@@ -72,8 +72,13 @@ def run(args: argparse.Namespace) -> int:
     if thrust.shape[0] > MAX_ROWS:
         raise ValueError(f"{args.thrust}: {thrust.shape[0]} rows; at most {MAX_ROWS}")
     faults = [ThrusterFault.parse(f) for f in args.fault]
-    sim = Simulator(vehicle, dt=args.dt, substeps=args.substeps, current=args.current,
-                    faults=faults, thruster_lag_s=args.thruster_lag)
+    try:
+        sim = Simulator(vehicle, dt=args.dt, substeps=args.substeps, current=args.current,
+                        faults=faults, thruster_lag_s=args.thruster_lag)
+    except ValueError as err:
+        if str(err).startswith("thruster_lag_s"):  # name the flag that set it
+            raise ValueError(f"--thruster-lag {args.thruster_lag:g}: {err}") from None
+        raise
     try:
         states, _ = sim.rollout(x0[None, :], thrust[:, None, :])
     except SimulationError as err:  # step k is line k + 2 of the log (after the header)

@@ -81,7 +81,13 @@ def run(args: argparse.Namespace) -> int:
     transport = MavutilTransport(args.connection, allow_remote=args.allow_remote)
     link = MavLink(transport, cfg.system_id, cfg.component_id, signing_key=key)
     clock = WallClock()
-    twin = SitlTwin(link, cfg, t0=clock.now())
+    try:
+        twin = SitlTwin(link, cfg, t0=clock.now())
+    except ValueError as err:
+        link.close()
+        if str(err).startswith("thruster_lag_s"):  # name the flag that set it
+            raise CLIError(f"--thruster-lag {args.thruster_lag:g}: {err}") from None
+        raise
     print(f"sitl: {args.vehicle} on {args.connection}", flush=True)
     old = signal.signal(signal.SIGTERM, _raise_interrupt)
     try:
