@@ -163,3 +163,11 @@ def test_actor_origin_names_the_checkpoint_a_run_folder_holds(tmp_path: Path) ->
     assert actor_origin(str(run)) == {"checkpoint": "best", "episode": 5, "score": 0.48}
     assert actor_origin(str(run / "last")) == {"checkpoint": "last", "episode": 10, "score": 0.61}
     assert actor_origin("pid") is None and actor_origin(str(tmp_path)) is None
+
+
+def test_command_line_is_recorded_only_when_started_as_that_command(monkeypatch: pytest.MonkeyPatch) -> None:
+    from uuvrl.cli import command_line
+
+    monkeypatch.setattr("sys.argv", ["uuvrl", "tank-test", "--controller", "PID (tuned)=pid-tuned"])
+    assert command_line("tank-test") == "uuvrl tank-test --controller 'PID (tuned)=pid-tuned'"
+    assert command_line("baselines") == ""

@@ -234,8 +234,9 @@ class EpisodeEngine:
         self.action_limit_n = self.limit_n[self.actuated]
         self.obs_dim = len(self.observation_names)
         self.noise_std = _noise_std(cfg.obs_noise_std, self.obs_dim)
+        self._base_bias = sensor_bias(cfg.sensor_bias)  # the fixed offset a drawn one adds to
         self.sensors = Sensors(self.observation_names, self.state_idx, self.noise_std,
-                               sensor_bias(cfg.sensor_bias))
+                               self._base_bias)
         self.delay = DelayLine(n, len(self.actuated), delay_steps(cfg.control_delay_steps))
         self._initial = None if cfg.initial_state is None else self._initial_rows(cfg.initial_state)
         self._target = None if cfg.target is None else self._target_rows(cfg.target)
@@ -369,7 +370,7 @@ class EpisodeEngine:
         if self.domain.control_delay_steps is not None:
             self.delay.set_delay(int(world.control_delay_steps or 0))
         if world.sensor_bias is not None:
-            self.sensors.set_bias(sensor_bias(self.config.sensor_bias) + np.asarray(world.sensor_bias))
+            self.sensors.set_bias(self._base_bias + np.asarray(world.sensor_bias))
         self.world = world
 
     def step(

@@ -47,6 +47,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def command_line(name: str) -> str:
+    """The command as typed (``uuvrl NAME ARGS...``, shell-quoted) when this process was started
+    as ``uuvrl NAME ...``; "" otherwise (called from Python), for the files that record it."""
+    import shlex
+
+    if sys.argv[1:2] != [name]:
+        return ""
+    return shlex.join(["uuvrl", *sys.argv[1:]])
+
+
 class CLIError(Exception):
     """A user error: printed as ``uuvrl CMD: error: ...`` with exit code 2, no traceback."""
 

@@ -6,6 +6,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from uuvrl.cli import command_line
+
 HELP = ("compare the classical controllers (pid, lqr, mpc, fault-aware variants) and learned runs on "
         "the paper's scenarios: table, figure, per-step compute")
 
@@ -30,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
 
     specs = [*args.controllers, *args.learned]
     results, shown = run_comparison(specs, args.scenarios, args.episodes, args.seed, stream=sys.stdout)
-    command = " ".join(["uuvrl baselines", *sys.argv[2:]]) if sys.argv[1:2] == ["baselines"] else ""
+    command = command_line("baselines")
     md = write_comparison(results, shown, args.out, command)
     print(md.read_text())
     print(f"wrote {args.out}/comparison.json, comparison.md, comparison.png, response_*.png")

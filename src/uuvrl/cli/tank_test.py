@@ -3,11 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import shlex
-import sys
 from pathlib import Path
 
-from uuvrl.cli import CLIError
+from uuvrl.cli import CLIError, command_line
 
 HELP = ("fly controllers on the BlueROV2 twin over MAVLink (UDP loopback, simulated clock) under "
         "perturbed conditions; write metrics.json, REPORT.md and figures")
@@ -64,8 +62,7 @@ def run(args: argparse.Namespace) -> int:
             log = out / "logs" / f"{name}.csv"
             log.parent.mkdir(parents=True, exist_ok=True)
         flights.append(fly(spec, cond, settings, log, label))
-    command = "uuvrl tank-test " + " ".join(shlex.quote(a) for a in sys.argv[2:]) \
-        if sys.argv[1:2] == ["tank-test"] else "uuvrl tank-test"
+    command = command_line("tank-test") or "uuvrl tank-test"
     path = write_results(flights, out, settings, command)
     for f in flights:
         m = f.metrics

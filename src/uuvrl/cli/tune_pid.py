@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
+
+from uuvrl.cli import command_line
 
 HELP = "tune the PID's gains with Optuna on random training scenarios (never the evaluation ones)"
 
@@ -47,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
               f"{o['train_tuned']:.3f} (paper {o['train_paper']:.3f}, newton "
               f"{o['train_paper_newton']:.3f}), validation {o['validation_tuned']:.3f} (paper "
               f"{o['validation_paper']:.3f}, newton {o['validation_paper_newton']:.3f})", flush=True)
-    command = " ".join(["uuvrl tune-pid", *sys.argv[2:]]) if sys.argv[1:2] == ["tune-pid"] else ""
+    command = command_line("tune-pid")
     vehicles[args.vehicle] = {"command": command or entry.get("command", ""), "tasks": tasks}
     write_json(args.out, {"vehicles": vehicles})
     print(f"wrote {args.vehicle}'s gains into {args.out}")
