@@ -301,3 +301,79 @@ def test_learners_paper_pid_takes_the_reading_that_settles_on_the_vehicle() -> N
     assert policy_fields(rov, rov_cfg)["residual"]["pid_reading"] == "newton"
     task2 = make_env(apply_overrides(Config(), ["env.task=task2"]))
     assert make_expert(task2, "paper").config.reading == "newton"  # task 2's own default
+
+
+def test_gate_fades_the_correction_out_at_the_set_point() -> None:
+    from uuvrl.controllers.residual import residual_gate
+
+    gate = np.array([0.1, 0.05, 0.05, 0.0, 0.2, 0.2])  # w does not count
+    obs = np.array([[0.0, 0.0, 0.0, 5.0, 0.0, 0.0],     # only w away from 0: g = 0
+                    [0.05, 0.0, 0.0, 0.0, 0.0, 0.0],    # half the depth scale: 0.5
+                    [0.03, 0.02, 0.0, 0.0, 0.0, 0.0],   # hypot(0.3, 0.4) = 0.5
+                    [0.0, 0.0, 0.0, 0.0, 0.0, 0.3]])    # beyond q's scale: capped at 1
+    assert np.allclose(residual_gate(obs, gate), [0.0, 0.5, 0.5, 1.0])
+    base = np.array([[0.2, -0.2], [0.2, -0.2], [0.2, -0.2], [0.9, -0.2]])
+    got = residual_action(base, np.ones((4, 2)), 0.3, residual_gate(obs, gate))
+    assert np.allclose(got, [[0.2, -0.2], [0.35, -0.05], [0.35, -0.05], [1.0, 0.1]])
+
+
+def test_gated_env_sends_the_base_at_the_set_point_and_the_run_records_the_gate(tmp_path: Path) -> None:
+    gate = [0.1, 0.05, 0.05, 0.2, 0.2, 0.2]
+    cfg = _cfg(residual_gate=gate)
+    env = make_learner_env(cfg)
+    assert isinstance(env, ResidualPIDEnv)
+    # at rest on the target the errors and rates are 0: any correction is gated to 0
+    obs, _ = env.reset(seed=0, options={"initial_state": [2.0, 0, 0, 0, 0, 0], "target": [2.0, 0, 0]})
+    assert np.allclose(obs, 0.0)
+    env.step(np.ones(4))
+    assert env.last_action is not None and np.array_equal(env.last_action, env.last_base)
+    # far from it the gate is 1: base + scale * u
+    obs, _ = env.reset(seed=0, options={"initial_state": [0.5, 0.3, 0, 0, 0, 0], "target": [2.0, 0, 0]})
+    env.step(-np.ones(4))
+    assert env.last_base is not None
+    assert np.allclose(env.last_action, np.clip(env.last_base - 0.3, -1, 1))
+
+    run = _train(tmp_path, "gated", "algo.residual_gate=[0.1,0.05,0.05,0.2,0.2,0.2]")
+    policy = read_policy_file(run)
+    assert policy.residual is not None and policy.residual["gate"] == gate
+    loaded = load_controller(run)
+    assert isinstance(loaded.controller, ResidualController)
+    assert np.array_equal(loaded.controller.gate, gate)
+    # the loaded controller sends what the training env sends, for the same observation and info
+    env = make_learner_env(apply_overrides(cfg, ["env.max_steps=40"]))
+    actor = load_actor(run / "actor.safetensors")
+    loaded.controller.reset(1)
+    obs, info = env.reset(seed=3)
+    for _ in range(20):
+        sent = loaded.controller.act(np.asarray(obs)[None], batch_info(info))[0]
+        with torch.no_grad():
+            u = actor(torch.from_numpy(np.asarray(obs, np.float32))[None])[0].numpy()
+        obs, _, _, _, info = env.step(u)
+        assert np.allclose(sent, env.last_action, atol=1e-5)
+
+
+@pytest.mark.parametrize("gate, match", [
+    ([0.1, 0.05], r"algo\.residual_gate has 2 entries; the observation has 6"),
+    ([0.0] * 6, r"algo\.residual_gate must be finite numbers >= 0 with at least one > 0"),
+])
+def test_bad_gate_is_refused_naming_the_key(gate: list[float], match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        make_learner_env(_cfg(residual_gate=gate))
+
+
+def test_policy_file_gate_is_checked() -> None:
+    base = {
+        "format": "uuvrl-policy-1", "algorithm": "residual-td3", "task": "depth-attitude",
+        "env_id": "uuvrl/DepthAttitude-v0", "env_options": {}, "dt_s": 0.1,
+        "observation": {"names": ["a", "b"], "shape": [2], "dtype": "float32"},
+        "action": {"names": ["F1"], "range": [-1.0, 1.0], "thrust_limit_n": [60.0],
+                   "mapping": "thrust_n = action * thrust_limit_n"},
+        "onnx": {"file": "actor.onnx", "input": "obs", "output": "thrust_n"},
+        "vehicle": "odin", "residual": {"base": "pid", "scale": 0.3, "gate": [0.1, 0.0]},
+    }
+    assert PolicyFile.from_dict(base).to_dict() == base
+    for gate, match in (([0.1], "has 1 entries; the observation has 2"),
+                        ([-0.1, 0.1], "finite numbers >= 0"), ([0.0, 0.0], "at least one"),
+                        ("0.1", "must be a list")):
+        with pytest.raises(PolicyFileError, match=r"residual\.gate.*" + match):
+            PolicyFile.from_dict({**base, "residual": {**base["residual"], "gate": gate}})

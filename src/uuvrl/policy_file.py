@@ -25,7 +25,9 @@ A residual policy (``uuvrl.learning.residual``) adds ``"residual": {"base": "pid
 not a controller, and the action is ``clip(base_action + scale * thrust_n / thrust_limit_n, -1, 1)``
 with the base the file names: the paper's PID of the task (``pid``) or a named controller
 (``lqr``, ``pid-tuned``, ...; :class:`uuvrl.controllers.residual.ResidualController`). Files
-without the key are plain policies, as before.
+without the key are plain policies, as before. A gated residual (``algo.residual_gate``) adds
+``"gate": [...]`` (one scale >= 0 per observation entry) and the mapping RESIDUAL_GATED_MAPPING:
+the correction is multiplied by ``g`` (:func:`uuvrl.controllers.residual.residual_gate`).
 """
 
 from __future__ import annotations
@@ -49,6 +51,8 @@ RESIDUAL_BASES = ("pid", "pid-tuned", "lqr", "mpc")
 """Controllers a residual policy can correct (``residual.base``: one of these names, with options
 as ``NAME:KEY=VALUE,...``; :mod:`uuvrl.controllers.registry`)."""
 RESIDUAL_MAPPING = "action = clip(base_action + scale * thrust_n / thrust_limit_n, -1, 1)"
+RESIDUAL_GATED_MAPPING = ("action = clip(base_action + scale * g * thrust_n / thrust_limit_n, -1, 1), "
+                          "g = min(1, norm(obs_i / gate_i over gate_i > 0))")
 
 _OPTIONAL_KEYS = ("observation_set", "vehicle", "actuated_thrusters", "episodes", "env_steps", "seed",
                   "residual")
@@ -329,6 +333,16 @@ class PolicyFile:
         scale: Any = res.get("scale")
         if not _is_number(scale) or not (math.isfinite(scale) and scale > 0):
             raise fail("residual.scale", f"must be a finite number > 0, got {scale!r}")
+        gate = res.get("gate")
+        if gate is not None:
+            ok = (isinstance(gate, list) and all(_is_number(v) and math.isfinite(v) and v >= 0 for v in gate)
+                  and any(v > 0 for v in gate))
+            if not ok:
+                raise fail("residual.gate", "must be a list of finite numbers >= 0 with at least one "
+                           f"> 0 (one per observation entry), got {gate!r}")
+            if len(gate) != len(self.observation_names):
+                raise fail("residual.gate", f"has {len(gate)} entries; the observation has "
+                           f"{len(self.observation_names)} ({list(self.observation_names)})")
         reading = res.get("pid_reading")
         if reading is not None and (not isinstance(reading, str) or not reading):
             raise fail("residual.pid_reading", f"must be a non-empty string, got {reading!r}")

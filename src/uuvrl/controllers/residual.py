@@ -1,4 +1,4 @@
-"""A learned correction on top of a base controller: ``action = clip(base + scale * r, -1, 1)``.
+"""A learned correction on top of a base controller: ``action = clip(base + scale * g * r, -1, 1)``.
 
 The residual learner (:mod:`uuvrl.learning.residual`) trains an actor ``r(obs)`` in [-1, 1]
 whose output, times ``scale``, is added to a base controller (the paper's PID by default, or a
@@ -6,6 +6,15 @@ named controller such as ``lqr``). Its exported actor is therefore a
 correction, not a controller: :class:`ResidualController` puts the two back together, and
 :func:`residual_action` is the one formula, shared by training (the PID-in-the-loop env) and
 evaluation / deployment (this controller), so both apply the same sum and clip.
+
+The optional **gate** ``g`` (``algo.residual_gate``) fades the correction out at the set-point:
+``g = min(1, ||obs_i / gate_i||)`` over the observation entries whose gate scale is > 0 (0: the
+entry does not count), so ``g = 0`` where every error and rate the gate reads is 0 and ``g = 1``
+once any of them reaches its scale. Without it (``g = 1``) a correction that is not exactly 0 at
+the set-point moves the equilibrium: with the tuned BlueROV2 PID's roll gains (Kp 25 N m/rad,
+Ki 0.11 N m/(rad s)) a 0.5 N m roll moment left there holds the vehicle 0.02 rad off level, and
+the integral needs minutes to take it back. With it, the base alone decides where the vehicle settles; the correction
+shapes the transients and the response away from the set-point.
 
 ``policy.json`` of such a policy carries ``"residual": {"base": "pid", "scale": ...,
 "pid_reading": ...}`` or ``{"base": "lqr", ...}`` (:attr:`uuvrl.policy_file.PolicyFile.residual`);
@@ -30,20 +39,50 @@ from uuvrl.vehicles import get_vehicle
 FloatArray = NDArray[np.float64]
 
 
-def residual_action(base: Any, residual: Any, scale: float) -> FloatArray:
-    """``clip(base + scale * residual, -1, 1)`` in float64 (shapes of ``base``)."""
+def check_gate(gate: Any, obs_dim: int | None = None, where: str = "residual gate") -> FloatArray:
+    """The gate scales as a float64 array: finite numbers >= 0, at least one > 0, and (with
+    ``obs_dim``) one per observation entry; raises ValueError naming ``where``."""
+    try:
+        g = np.asarray(gate, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"{where} must be a list of numbers >= 0 (one per observation entry), "
+                         f"got {gate!r}") from None
+    if g.size == 0 or not np.all(np.isfinite(g)) or np.any(g < 0) or not np.any(g > 0):
+        raise ValueError(f"{where} must be finite numbers >= 0 with at least one > 0 (0: the entry "
+                         f"does not count), got {gate!r}")
+    if obs_dim is not None and g.size != obs_dim:
+        raise ValueError(f"{where} has {g.size} entries; the observation has {obs_dim}")
+    return g
+
+
+def residual_gate(obs: Any, gate: FloatArray) -> FloatArray:
+    """``g = min(1, ||obs_i / gate_i||_2)`` over the entries with ``gate_i > 0``: (N,) for obs
+    (N, d), a 0-d array for obs (d,)."""
+    o = np.asarray(obs, dtype=np.float64)
+    used = gate > 0
+    ratio = o[..., used] / gate[used]
+    return np.minimum(1.0, np.sqrt(np.sum(ratio * ratio, axis=-1)))
+
+
+def residual_action(base: Any, residual: Any, scale: float, gate: Any = None) -> FloatArray:
+    """``clip(base + scale * gate * residual, -1, 1)`` in float64 (shapes of ``base``);
+    ``gate``: None (1) or the factor per row from :func:`residual_gate`."""
     b = np.asarray(base, dtype=np.float64)
     r = np.asarray(residual, dtype=np.float64).reshape(b.shape)
+    if gate is not None:
+        r = r * np.asarray(gate, dtype=np.float64)[..., None]
     return np.clip(b + float(scale) * r, -1.0, 1.0)
 
 
 class ResidualController:
-    """``base`` plus ``scale`` times ``residual``'s actions, clipped to [-1, 1] (a Controller).
+    """``base`` plus ``scale`` times ``residual``'s actions (times the gate of the observation,
+    where ``gate`` is given), clipped to [-1, 1] (a Controller).
 
     ``residual`` is a learned policy whose actions lie in [-1, 1] (the exported actor), so the
     correction stays within +/- ``scale`` of the base's action."""
 
-    def __init__(self, base: Controller, residual: Controller, scale: float) -> None:
+    def __init__(self, base: Controller, residual: Controller, scale: float,
+                 gate: Any = None) -> None:
         if not (math.isfinite(scale) and scale > 0):
             raise ValueError(f"residual scale must be a finite number > 0, got {scale!r}")
         if not math.isclose(float(base.dt), float(residual.dt)):
@@ -51,6 +90,7 @@ class ResidualController:
         self.base = base
         self.residual = residual
         self.scale = float(scale)
+        self.gate = None if gate is None else check_gate(gate)
         self.dt = float(residual.dt)
 
     def reset(self, n_envs: int) -> None:
@@ -59,7 +99,8 @@ class ResidualController:
 
     def act(self, obs: FloatArray, info: Mapping[str, Any]) -> FloatArray:
         base = self.base.act(obs, info)
-        return residual_action(base, self.residual.act(obs, info), self.scale)
+        g = None if self.gate is None else residual_gate(obs, self.gate)
+        return residual_action(base, self.residual.act(obs, info), self.scale, g)
 
 
 def base_for_policy(policy: PolicyFile, task: str) -> Controller:
@@ -84,11 +125,13 @@ def base_for_policy(policy: PolicyFile, task: str) -> Controller:
 
 def residual_controller(policy: PolicyFile, learned: Controller, task: str) -> ResidualController:
     """The controller of a residual ``policy``: its base (:func:`base_for_policy`) plus ``scale``
-    times ``learned`` (the exported actor run by torch or onnxruntime)."""
+    times ``learned`` (the exported actor run by torch or onnxruntime), gated where the file's
+    ``residual.gate`` is given."""
     scale = policy.residual_scale
-    if scale is None:
+    if scale is None or policy.residual is None:
         raise ValueError("policy.json has no 'residual' entry: not a residual policy")
-    return ResidualController(base_for_policy(policy, task), learned, scale)
+    return ResidualController(base_for_policy(policy, task), learned, scale, policy.residual.get("gate"))
 
 
-__all__ = ["ResidualController", "base_for_policy", "residual_action", "residual_controller"]
+__all__ = ["ResidualController", "base_for_policy", "check_gate", "residual_action",
+           "residual_controller", "residual_gate"]

@@ -206,6 +206,11 @@ class AlgoConfig:
         0.3, "residual-td3: bound of the learned correction, action = clip(base + scale * actor, -1, 1) "
         "(action units; docs/learning.md)", 0, 2, lo_open=True
     )
+    residual_gate: tuple[float, ...] | None = _f(
+        None, "residual-td3: one scale >= 0 per observation entry (0: not read); the correction is "
+        "multiplied by min(1, norm(obs_i / scale_i)), so it is 0 at the set-point and the base "
+        "decides where the vehicle settles (null: no gate; docs/learning.md)", 0, 1e6
+    )
     residual_base: str = _f(
         "pid", "residual-td3: the controller the actor corrects: pid (the paper's), pid-tuned, lqr or "
         "mpc, with options as NAME:KEY=VALUE,... (docs/baselines.md)"

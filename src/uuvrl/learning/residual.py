@@ -53,26 +53,30 @@ import torch
 
 from uuvrl.controllers.base import Controller, batch_info
 from uuvrl.controllers.pid import PIDController
-from uuvrl.controllers.residual import residual_action
+from uuvrl.controllers.residual import check_gate, residual_action, residual_gate
 from uuvrl.learning import registry
 from uuvrl.learning.config import AlgoConfig, Config, SpeedConfig
 from uuvrl.learning.networks import Actor
 from uuvrl.learning.seeds import SeedBatchAgent, seed_batch_factory
 from uuvrl.learning.td3 import TD3Agent, warmup_steps
-from uuvrl.policy_file import RESIDUAL_MAPPING
+from uuvrl.policy_file import RESIDUAL_GATED_MAPPING, RESIDUAL_MAPPING
 
 
 class ResidualPIDEnv(gymnasium.Wrapper):  # type: ignore[type-arg]
     """The training env with its base controller in the loop (``pid``: the paper's PID unless
     another controller is given): ``step(u)`` sends ``clip(base(obs, info) + scale * u, -1, 1)``
-    to the wrapped env (observations, rewards and infos unchanged). :attr:`last_base` and
-    :attr:`last_action` are the base's and the sent action of the last step."""
+    to the wrapped env (observations, rewards and infos unchanged), ``u`` times the gate of the
+    observation where ``gate`` holds its scales (:func:`uuvrl.controllers.residual.residual_gate`).
+    :attr:`last_base` and :attr:`last_action` are the base's and the sent action of the last step."""
 
-    def __init__(self, env: gymnasium.Env, scale: float, pid: Controller | None = None) -> None:  # type: ignore[type-arg]
+    def __init__(self, env: gymnasium.Env, scale: float, pid: Controller | None = None,  # type: ignore[type-arg]
+                 gate: Sequence[float] | None = None) -> None:
         super().__init__(env)
         if not (math.isfinite(scale) and scale > 0):
             raise ValueError(f"residual scale must be a finite number > 0, got {scale!r}")
         self.scale = float(scale)
+        obs_dim = int(np.prod(env.observation_space.shape or (0,)))
+        self.gate = None if gate is None else check_gate(gate, obs_dim, "algo.residual_gate")
         self.pid = pid if pid is not None else PIDController.expert_for_env(env)
         self._obs: Any = None
         self._info: Any = None
@@ -90,7 +94,8 @@ class ResidualPIDEnv(gymnasium.Wrapper):  # type: ignore[type-arg]
         if self._info is None:
             raise RuntimeError("ResidualPIDEnv.step before reset")
         base = self.pid.act(np.asarray(self._obs)[None], batch_info(self._info))[0]
-        total = residual_action(base, action, self.scale)
+        g = None if self.gate is None else residual_gate(self._obs, self.gate)
+        total = residual_action(base, action, self.scale, g)
         obs, reward, terminated, truncated, info = self.env.step(total)
         self.last_base, self.last_action = base, total
         self._obs, self._info = obs, info
@@ -146,7 +151,8 @@ def base_controller(env: gymnasium.Env, spec: str) -> Controller:  # type: ignor
 
 def wrap_env(env: gymnasium.Env, cfg: Config) -> ResidualPIDEnv:  # type: ignore[type-arg]
     """The env ``residual-td3`` acts in: ``env`` with its base controller in the loop."""
-    return ResidualPIDEnv(env, cfg.algo.residual_scale, base_controller(env, cfg.algo.residual_base))
+    return ResidualPIDEnv(env, cfg.algo.residual_scale, base_controller(env, cfg.algo.residual_base),
+                          cfg.algo.residual_gate)
 
 
 def policy_fields(env: gymnasium.Env, cfg: Config) -> dict[str, Any]:  # type: ignore[type-arg]
@@ -156,6 +162,9 @@ def policy_fields(env: gymnasium.Env, cfg: Config) -> dict[str, Any]:  # type: i
     if spec == "pid":
         pid = env.pid if isinstance(env, ResidualPIDEnv) else PIDController.expert_for_env(env)
         entry["pid_reading"] = pid.config.reading  # type: ignore[attr-defined]
+    if cfg.algo.residual_gate is not None:
+        entry["gate"] = [float(v) for v in cfg.algo.residual_gate]
+        return {"residual": {**entry, "mapping": RESIDUAL_GATED_MAPPING}}
     return {"residual": {**entry, "mapping": RESIDUAL_MAPPING}}
 
 
@@ -173,6 +182,8 @@ def check_settings(algo: AlgoConfig) -> None:
         _, options = parse_spec(str(algo.residual_base))
     except ValueError as err:
         raise ValueError(f"algo.residual_base: {err}") from None
+    if algo.residual_gate is not None:
+        check_gate(algo.residual_gate, where="algo.residual_gate")
     if options.get("fault_aware"):
         raise ValueError(f"algo.residual_base {algo.residual_base!r}: a residual's base is rebuilt "
                          "from policy.json without the env's fault model; drop fault_aware")
