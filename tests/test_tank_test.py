@@ -111,6 +111,7 @@ def test_trained_residual_actor_flies_the_perturbed_twin_over_udp(tmp_path: Path
     run = _tiny_residual_run(tmp_path)
     policy = json.loads((run / "policy.json").read_text())
     assert policy["residual"]["base"] == "pid-tuned" and policy["dt_s"] == 0.05
+    assert policy["residual"]["gate"] == [0.1, 0.05, 0.05, 0.2, 0.2, 0.2]  # the gated controller flies
     log = tmp_path / "flight.csv"
     settings = FlightSettings(duration_s=8.0, window_s=5.0)
     flight = fly(str(run), "perturbed-heavy+current", settings, log_path=log)

@@ -2,7 +2,8 @@
 # hyper-parameters (configs/paper/task1-il-td3.yaml) with the paper's PID as the expert in the
 # reading that settles on this vehicle (newton; the normalized reading limit-cycles in roll and
 # pitch, docs/deploy.md), at 20 Hz (`uuvrl deploy --rate 20`) and the T200 limit at 16 V. The
-# sim-to-real conditions are those of task1-residual-td3.yaml (docs/deploy.md, "Training for the
+# sim-to-real conditions are those of task1-residual-td3.yaml but for its lag and model margins
+# (here 20-60 ms and +/-20 %, the expected ranges; docs/deploy.md, "Training for the
 # real vehicle"). Not trained here yet (400 episodes at 4 updates per step).
 env:
   id: uuvrl/BlueROV2DepthAttitude-v0

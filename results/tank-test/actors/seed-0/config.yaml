@@ -14,7 +14,7 @@ env:
   domain:
     thruster_lag_s:
     - 0.02
-    - 0.06
+    - 0.09
     battery_volts:
     - 13.5
     - 16.8
@@ -29,10 +29,10 @@ env:
     - 0.0
     - 0.0
     model_spread:
-      mass: 0.2
-      added_mass: 0.2
-      damping: 0.2
-      buoyancy: 0.2
+      mass: 0.3
+      added_mass: 0.3
+      damping: 0.3
+      buoyancy: 0.3
     current_probability: 0.5
     current_scale:
     - 0.0
@@ -62,7 +62,7 @@ algo:
   critic_lr: 0.001
   batch_size: 256
   buffer_size: 200000
-  exploration_noise: 0.1
+  exploration_noise: 0.05
   policy_noise: 0.2
   noise_clip: 0.5
   policy_delay: 2
@@ -81,10 +81,17 @@ algo:
   bc_weight: 1.0
   bc_anneal_episodes: 0
   q_filter: false
-  residual_scale: 0.3
+  residual_scale: 0.1
+  residual_gate:
+  - 0.1
+  - 0.05
+  - 0.05
+  - 0.2
+  - 0.2
+  - 0.2
   residual_base: pid-tuned
 train:
-  episodes: 60
+  episodes: 40
   seed: 0
   expert: paper
   checkpoint_every: 10
@@ -94,7 +101,7 @@ train:
   validation_domain:
     thruster_lag_s:
     - 0.02
-    - 0.06
+    - 0.09
     battery_volts:
     - 13.5
     - 16.8
@@ -109,10 +116,10 @@ train:
     - 0.0
     - 0.0
     model_spread:
-      mass: 0.2
-      added_mass: 0.2
-      damping: 0.2
-      buoyancy: 0.2
+      mass: 0.3
+      added_mass: 0.3
+      damping: 0.3
+      buoyancy: 0.3
     current_probability: 0.5
     current_scale:
     - 0.0
