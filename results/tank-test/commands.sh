@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The paper's tank test (section 6) on the twin, end to end (issue 20): train the BlueROV2 Heavy
-# preset (5 seeds as one batch, sim-to-real conditions on; ~60 min on one core here), copy each
+# preset (5 seeds as one batch, sim-to-real conditions on; ~45 min on one core here), copy each
 # seed's best validated actor and its last one here, then fly both actors of every seed, the
 # tuned PID they correct and the paper's PID on the twin over MAVLink under the five conditions
 # of uuvrl.hardware.tank_test.
