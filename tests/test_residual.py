@@ -177,16 +177,21 @@ def test_resume_writes_the_numbers_of_a_straight_run(tmp_path: Path) -> None:
     assert losses(part) == losses(straight)
 
 
-def test_policy_file_residual_entry_round_trips_and_is_checked() -> None:
-    base = {
+def _residual_policy(residual: dict[str, Any]) -> dict[str, Any]:
+    """A residual policy.json of two observation entries and one thruster."""
+    return {
         "format": "uuvrl-policy-1", "algorithm": "residual-td3", "task": "depth-attitude",
         "env_id": "uuvrl/DepthAttitude-v0", "env_options": {}, "dt_s": 0.1,
         "observation": {"names": ["a", "b"], "shape": [2], "dtype": "float32"},
         "action": {"names": ["F1"], "range": [-1.0, 1.0], "thrust_limit_n": [60.0],
                    "mapping": "thrust_n = action * thrust_limit_n"},
         "onnx": {"file": "actor.onnx", "input": "obs", "output": "thrust_n"},
-        "vehicle": "odin", "residual": {"base": "pid", "scale": 0.3, "pid_reading": "normalized"},
+        "vehicle": "odin", "residual": residual,
     }
+
+
+def test_policy_file_residual_entry_round_trips_and_is_checked() -> None:
+    base = _residual_policy({"base": "pid", "scale": 0.3, "pid_reading": "normalized"})
     pf = PolicyFile.from_dict(base)
     assert pf.residual_scale == 0.3 and pf.to_dict() == base
     for bad, field in (({"base": "lqg", "scale": 0.3}, "residual.base"),
@@ -362,18 +367,10 @@ def test_bad_gate_is_refused_naming_the_key(gate: list[float], match: str) -> No
 
 
 def test_policy_file_gate_is_checked() -> None:
-    base = {
-        "format": "uuvrl-policy-1", "algorithm": "residual-td3", "task": "depth-attitude",
-        "env_id": "uuvrl/DepthAttitude-v0", "env_options": {}, "dt_s": 0.1,
-        "observation": {"names": ["a", "b"], "shape": [2], "dtype": "float32"},
-        "action": {"names": ["F1"], "range": [-1.0, 1.0], "thrust_limit_n": [60.0],
-                   "mapping": "thrust_n = action * thrust_limit_n"},
-        "onnx": {"file": "actor.onnx", "input": "obs", "output": "thrust_n"},
-        "vehicle": "odin", "residual": {"base": "pid", "scale": 0.3, "gate": [0.1, 0.0]},
-    }
+    base = _residual_policy({"base": "pid", "scale": 0.3, "gate": [0.1, 0.0]})
     assert PolicyFile.from_dict(base).to_dict() == base
     for gate, match in (([0.1], "has 1 entries; the observation has 2"),
                         ([-0.1, 0.1], "finite numbers >= 0"), ([0.0, 0.0], "at least one"),
                         ("0.1", "must be a list")):
         with pytest.raises(PolicyFileError, match=r"residual\.gate.*" + match):
-            PolicyFile.from_dict({**base, "residual": {**base["residual"], "gate": gate}})
+            PolicyFile.from_dict(_residual_policy({**base["residual"], "gate": gate}))

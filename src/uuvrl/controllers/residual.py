@@ -13,8 +13,8 @@ entry does not count), so ``g = 0`` where every error and rate the gate reads is
 once any of them reaches its scale. Without it (``g = 1``) a correction that is not exactly 0 at
 the set-point moves the equilibrium: with the tuned BlueROV2 PID's roll gains (Kp 25 N m/rad,
 Ki 0.11 N m/(rad s)) a 0.5 N m roll moment left there holds the vehicle 0.02 rad off level, and
-the integral needs minutes to take it back. With it, the base alone decides where the vehicle settles; the correction
-shapes the transients and the response away from the set-point.
+the integral needs minutes to take it back. With it, the base alone decides where the vehicle
+settles; the correction shapes the transients and the response away from the set-point.
 
 ``policy.json`` of such a policy carries ``"residual": {"base": "pid", "scale": ...,
 "pid_reading": ...}`` or ``{"base": "lqr", ...}`` (:attr:`uuvrl.policy_file.PolicyFile.residual`);
