@@ -359,7 +359,7 @@ def test_gated_env_sends_the_base_at_the_set_point_and_the_run_records_the_gate(
 
 @pytest.mark.parametrize("gate, match", [
     ([0.1, 0.05], r"algo\.residual_gate has 2 entries; the observation has 6"),
-    ([0.0] * 6, r"algo\.residual_gate must be finite numbers >= 0 with at least one > 0"),
+    ([0.0] * 6, r"algo\.residual_gate must be a list of finite numbers >= 0 with at least one > 0"),
 ])
 def test_bad_gate_is_refused_naming_the_key(gate: list[float], match: str) -> None:
     with pytest.raises(ValueError, match=match):

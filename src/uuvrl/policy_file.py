@@ -54,6 +54,22 @@ RESIDUAL_MAPPING = "action = clip(base_action + scale * thrust_n / thrust_limit_
 RESIDUAL_GATED_MAPPING = ("action = clip(base_action + scale * g * thrust_n / thrust_limit_n, -1, 1), "
                           "g = min(1, norm(obs_i / gate_i over gate_i > 0))")
 
+
+
+def gate_problem(gate: Any, obs_dim: int | None = None) -> str | None:
+    """Why ``gate`` is not a residual gate (``residual.gate``, ``algo.residual_gate``): it must be
+    a list of finite numbers >= 0, at least one > 0, and (with ``obs_dim``) one per observation
+    entry. None when it is one."""
+    if not (isinstance(gate, (list, tuple)) and gate
+            and all(_is_number(v) and math.isfinite(v) and v >= 0 for v in gate)
+            and any(v > 0 for v in gate)):
+        return ("must be a list of finite numbers >= 0 with at least one > 0 (one per observation "
+                f"entry; 0: the entry does not count), got {gate!r}")
+    if obs_dim is not None and len(gate) != obs_dim:
+        return f"has {len(gate)} entries; the observation has {obs_dim}"
+    return None
+
+
 _OPTIONAL_KEYS = ("observation_set", "vehicle", "actuated_thrusters", "episodes", "env_steps", "seed",
                   "residual")
 _KNOWN_KEYS = ("format", "algorithm", "task", "env_id", "env_options", "dt_s", "observation", "action",
@@ -334,15 +350,9 @@ class PolicyFile:
         if not _is_number(scale) or not (math.isfinite(scale) and scale > 0):
             raise fail("residual.scale", f"must be a finite number > 0, got {scale!r}")
         gate = res.get("gate")
-        if gate is not None:
-            ok = (isinstance(gate, list) and all(_is_number(v) and math.isfinite(v) and v >= 0 for v in gate)
-                  and any(v > 0 for v in gate))
-            if not ok:
-                raise fail("residual.gate", "must be a list of finite numbers >= 0 with at least one "
-                           f"> 0 (one per observation entry), got {gate!r}")
-            if len(gate) != len(self.observation_names):
-                raise fail("residual.gate", f"has {len(gate)} entries; the observation has "
-                           f"{len(self.observation_names)} ({list(self.observation_names)})")
+        problem = None if gate is None else gate_problem(gate, len(self.observation_names))
+        if problem is not None:
+            raise fail("residual.gate", f"{problem} ({list(self.observation_names)})")
         reading = res.get("pid_reading")
         if reading is not None and (not isinstance(reading, str) or not reading):
             raise fail("residual.pid_reading", f"must be a non-empty string, got {reading!r}")

@@ -33,26 +33,20 @@ from numpy.typing import NDArray
 
 from uuvrl.controllers.base import Controller
 from uuvrl.controllers.pid import PIDController
-from uuvrl.policy_file import PolicyFile
+from uuvrl.policy_file import PolicyFile, gate_problem
 from uuvrl.vehicles import get_vehicle
 
 FloatArray = NDArray[np.float64]
 
 
 def check_gate(gate: Any, obs_dim: int | None = None, where: str = "residual gate") -> FloatArray:
-    """The gate scales as a float64 array: finite numbers >= 0, at least one > 0, and (with
-    ``obs_dim``) one per observation entry; raises ValueError naming ``where``."""
-    try:
-        g = np.asarray(gate, dtype=np.float64).reshape(-1)
-    except (TypeError, ValueError):
-        raise ValueError(f"{where} must be a list of numbers >= 0 (one per observation entry), "
-                         f"got {gate!r}") from None
-    if g.size == 0 or not np.all(np.isfinite(g)) or np.any(g < 0) or not np.any(g > 0):
-        raise ValueError(f"{where} must be finite numbers >= 0 with at least one > 0 (0: the entry "
-                         f"does not count), got {gate!r}")
-    if obs_dim is not None and g.size != obs_dim:
-        raise ValueError(f"{where} has {g.size} entries; the observation has {obs_dim}")
-    return g
+    """The gate scales as a float64 array, checked by :func:`uuvrl.policy_file.gate_problem`
+    (with ``obs_dim``: one per observation entry); raises ValueError naming ``where``."""
+    values = gate.tolist() if isinstance(gate, np.ndarray) else gate
+    problem = gate_problem(values, obs_dim)
+    if problem is not None:
+        raise ValueError(f"{where} {problem}")
+    return np.asarray(values, dtype=np.float64)
 
 
 def residual_gate(obs: Any, gate: FloatArray) -> FloatArray:
