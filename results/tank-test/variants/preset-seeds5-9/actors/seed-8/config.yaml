@@ -1,0 +1,141 @@
+env:
+  task: task1
+  id: uuvrl/BlueROV2DepthAttitude-v0
+  scenario: random
+  current: null
+  faults: []
+  observation: null
+  dt: 0.05
+  max_steps: 600
+  early_termination: null
+  task_params:
+    thrust_unit: normalised
+    tracking_error: absolute
+  domain:
+    thruster_lag_s:
+    - 0.02
+    - 0.09
+    battery_volts:
+    - 13.5
+    - 16.8
+    control_delay_steps:
+    - 0
+    - 1
+    sensor_bias:
+    - 0.02
+    - 0.01
+    - 0.01
+    - 0.0
+    - 0.0
+    - 0.0
+    model_spread:
+      mass: 0.3
+      added_mass: 0.3
+      damping: 0.3
+      buoyancy: 0.3
+    current_probability: 0.5
+    current_scale:
+    - 0.0
+    - 0.5
+  model_scale: {}
+  runaway: null
+  obs_noise_std:
+  - 0.005
+  - 0.003
+  - 0.003
+  - 0.02
+  - 0.01
+  - 0.01
+algo:
+  name: residual-td3
+  actor_hidden:
+  - 300
+  - 200
+  - 100
+  critic_hidden:
+  - 400
+  - 300
+  - 200
+  gamma: 0.99
+  tau: 0.005
+  actor_lr: 0.001
+  critic_lr: 0.001
+  batch_size: 256
+  buffer_size: 200000
+  exploration_noise: 0.05
+  policy_noise: 0.2
+  noise_clip: 0.5
+  policy_delay: 2
+  twin_critics: true
+  target_smoothing: true
+  updates_per_step: 1
+  m_min: 60000
+  critic_warmup_updates: 0
+  warmup_steps: 100
+  actor_burn_in_steps: 6000
+  bc_batch_size: 64
+  bc_iterations: 10
+  bc_lr: 0.001
+  bc_l2_coef: 0.0001
+  bc_alpha: 2.5
+  bc_weight: 1.0
+  bc_anneal_episodes: 0
+  q_filter: false
+  residual_scale: 0.1
+  residual_gate:
+  - 0.1
+  - 0.05
+  - 0.05
+  - 0.2
+  - 0.2
+  - 0.2
+  residual_base: pid-tuned
+train:
+  episodes: 40
+  seed: 8
+  expert: paper
+  checkpoint_every: 10
+  validate_every: 5
+  validation_episodes: 8
+  validation_seed: 7777
+  validation_domain:
+    thruster_lag_s:
+    - 0.02
+    - 0.09
+    battery_volts:
+    - 13.5
+    - 16.8
+    control_delay_steps:
+    - 0
+    - 1
+    sensor_bias:
+    - 0.02
+    - 0.01
+    - 0.01
+    - 0.0
+    - 0.0
+    - 0.0
+    model_spread:
+      mass: 0.3
+      added_mass: 0.3
+      damping: 0.3
+      buoyancy: 0.3
+    current_probability: 0.5
+    current_scale:
+    - 0.0
+    - 0.5
+  torch_threads: 1
+  sim_threads: 1
+  n_seeds: 1
+  tensorboard: true
+  progress_bar: false
+speed:
+  fused_adam: true
+  fast_update: true
+  compile: null
+  compile_cpp_wrapper: true
+  compile_whole_update: null
+  act_in_update: true
+  matmul_dtype: auto
+  flush_denormal: true
+  keep_freed_memory: true
