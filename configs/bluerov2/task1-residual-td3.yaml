@@ -1,10 +1,10 @@
 # BlueROV2 Heavy, task 1 (depth and attitude), the recommended learner family (residual TD3) on
 # the PID tuned on this vehicle's model (pid-tuned, newton reading; docs/baselines.md): a
 # correction within +/-0.1 of the action range, gated to 0 at the set-point (the base decides
-# where the vehicle settles). Measured (results/tank-test, 5 seeds): every seed's best validated
-# actor meets the tank-test bars on the twin in all five conditions, as the tuned PID does; one
-# seed's best is its untrained base, and the others are level with the PID there (the gain is in
-# the transients that validation scores, 1-9 %). The reward is that of the
+# where the vehicle settles). Measured (results/tank-test): the best validated actors of seeds
+# 0-4 meet the tank-test bars on the twin in all 25 flights, as the tuned PID does (one seed's
+# best is its untrained base), those of seeds 5-9 in 22 of 25 (misses by <= 4 mrad); on the twin
+# they are level with the PID (the gain is in the transients that validation scores, 1-9 %). The reward is that of the
 # ODIN preset task1-residual-td3-abs.yaml (errors priced as Lambda . abs(e), F normalised), at
 # 20 Hz (fly it with `uuvrl deploy --rate 20`: at 10 Hz the tuned PID's roll and pitch loops
 # oscillate once the thrusters lag) and the T200 limit at 16 V (39.9 N per vertical thruster).
