@@ -3,6 +3,7 @@ exported, the last kept, resumable."""
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -54,6 +55,29 @@ def test_validation_episodes_draw_currents_and_faults_and_run_full_length() -> N
     assert own["domain"] == {"current_probability": 1.0}
     with pytest.raises(ValueError, match=r"train\.validation_domain"):
         _cfg(validation_domain={"current_probability": 3.0})
+
+
+def test_far_validation_starts_are_in_the_far_region_and_training_share_is_not_carried(
+        tmp_path: Path) -> None:
+    """``train.validation_far_start_probability`` 1: every validation episode starts 4 m or more
+    from its target depth with roll and pitch of 0.5 rad or more (the far region of task 1's
+    start draw); a training ``far_start_probability`` does not reach validation."""
+    v = Validator(_cfg(validation_far_start_probability=1.0), tmp_path)
+    u = v.env.unwrapped
+    idx = u.engine.state_idx
+    for seed in v.seeds:
+        _, info = v.env.reset(seed=seed)
+        x, ref = info["state"], info["reference"]
+        assert abs(x[idx[0]] - ref[0]) >= 4.0 - 1e-9
+        assert min(abs(x[idx[1]]), abs(x[idx[2]])) >= 0.5 - 1e-9
+    cfg = _cfg()
+    trained_far = dataclasses.replace(cfg, env=dataclasses.replace(
+        cfg.env, task_params={"far_start_probability": 0.3}))
+    assert validation_env_options(trained_far)["task_params"]["far_start_probability"] == 0.0
+    with pytest.raises(ValueError, match=r"train\.validation_far_start_probability.*\[0, 1\]"):
+        _cfg(validation_far_start_probability=1.5)
+    with pytest.raises(ValueError, match=r"train\.validation_far_start_probability is a task-1"):
+        config_from_dict({"env": {"task": "task2"}, "train": {"validation_far_start_probability": 0.3}})
 
 
 def _tensors(path: Path) -> dict[str, torch.Tensor]:

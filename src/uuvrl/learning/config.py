@@ -287,6 +287,10 @@ class TrainConfig:
                               0, 2**63 - 1)
     validation_domain: dict[str, Any] = field(default_factory=dict, metadata={"doc": (
         "what validation episodes draw (uuvrl.domain); {} = VALIDATION_DOMAIN of uuvrl.learning.validation")})
+    validation_far_start_probability: float = _f(
+        0.0, "task 1: share of validation episodes started in the far region (a large descent or "
+             "climb with large roll and pitch, the kind of the paper's test); 0 = the task's uniform "
+             "draws", 0.0, 1.0)
     torch_threads: int = _f(1, "torch.set_num_threads for this process", 1, 1024)
     sim_threads: int = _f(
         1, "numba.set_num_threads for the simulator (idle OpenMP workers spin and slow torch)", 1, 1024
@@ -334,6 +338,9 @@ class Config:
             raise ValueError(
                 f"train.episodes * env.max_steps * train.n_seeds = {steps} env steps; at most "
                 f"{MAX_ENV_STEPS} (lower train.episodes or env.max_steps)")
+        if self.train.validation_far_start_probability and self.env.task != "task1":
+            raise ValueError("train.validation_far_start_probability is a task-1 setting (its far "
+                             f"region is task 1's start draw); env.task is {self.env.task}: set it to 0")
         held = self.algo.buffer_size * self.train.n_seeds
         if held > MAX_REPLAY_TRANSITIONS:
             raise ValueError(

@@ -10,7 +10,8 @@ flies with its PID), with:
 - a current, a thruster fault and model mismatch drawn per episode from ``train.validation_domain``
   (:mod:`uuvrl.domain`; ``{}``: :data:`VALIDATION_DOMAIN`), whatever the training draws;
 - full-length episodes: no early termination, no runaway truncation; the task's own start
-  draws (a training ``far_start_probability`` is set back to 0).
+  draws, with ``train.validation_far_start_probability`` of them in the far region (task 1; a
+  training ``far_start_probability`` is not carried over).
 
 **Score** (lower is better): the tracking error summed over the episodes, divided by the paper
 PID's on the same episodes (computed once per run). A episode's tracking error is its mean
@@ -71,8 +72,9 @@ def validation_env_options(cfg: Config) -> dict[str, Any]:
     domain = dict(cfg.train.validation_domain) or dict(VALIDATION_DOMAIN)
     out: dict[str, Any] = {"scenario": "random", "early_termination": False, "runaway": None,
                            "domain": domain}
-    if cfg.env.task_params.get("far_start_probability"):  # a training aid: validate on the task's draws
-        out["task_params"] = {**cfg.env.task_params, "far_start_probability": 0.0}
+    far = cfg.train.validation_far_start_probability
+    if far or cfg.env.task_params.get("far_start_probability"):  # training's share is not validation's
+        out["task_params"] = {**cfg.env.task_params, "far_start_probability": far}
     return out
 
 
