@@ -135,7 +135,8 @@ def test_quick_campaign_end_to_end_resumes_and_re_renders(tmp_path: Path, capsys
         assert (out / name).stat().st_size > 10_000, name
         assert f"({name})" in report
     for heading in ("Table 3 analogue", "Table 4 analogue", "change vs PID", "Thruster usage",
-                    "Settling time", "Convergence speed", "IL-TD3 : TD3 : DDPG"):
+                    "Settling time", "Convergence speed", "IL-TD3 : TD3 : DDPG", "### Return",
+                    "### Learning milestones"):
         assert heading in report, heading
     with (out / "results.csv").open(newline="") as fh:
         rows = list(csv.DictReader(fh))
@@ -158,6 +159,22 @@ def test_quick_campaign_end_to_end_resumes_and_re_renders(tmp_path: Path, capsys
     assert lqr["task1-current"]["mae"]["z"] == stored["lqr"] and f"| {stored['lqr']:.4g} m (" in report
     assert lqr["task1-current"]["mae_vs_pid"]["z"] == pytest.approx(stored["lqr"] / stored["pid"] - 1)
     assert "Diverged seeds (depth error > 0.5 m" in report
+    for task in ("task1", "task2"):
+        # every seed's first RL episodes against the PID on the same starts, cached per run
+        miles = {m["algorithm"]: m for m in tables[task]["milestones"]}
+        assert set(miles) == {"il-td3", "td3", "ddpg"}
+        for algo, m in miles.items():
+            for seed, ratio in enumerate(m["handover_ratio"]):
+                h = json.loads((out / "runs" / f"{task}_algorithm-{algo}_seed-{seed}" / "handover.json")
+                               .read_text())
+                assert ratio == h["ratio"] == pytest.approx(h["learner_step_reward"] / h["pid_step_reward"])
+            assert m["within_tolerance"] == sum(r <= 1.1 for r in m["handover_ratio"])
+            assert m["episodes_to_beat_pid"] == ["no validation"] * 2  # the paper's presets do not validate
+        for ret in tables[task]["returns"]:  # the return table counts the seeds above the PID's return
+            assert ret["seeds_above_pid"] == sum(v > ret["pid"] for v in ret["values"])
+            assert len(ret["values"]) == 2
+        for u in tables[task]["usage"]:  # the peak beside the mean: never below it
+            assert all(p >= v for p, v in zip(u["peak_values"], u["values"]))
     for task in ("task1", "task2"):
         div = {d["algorithm"]: d for d in tables[task]["diverged"]}
         assert set(div) == {"il-td3", "td3", "ddpg"}
@@ -200,8 +217,9 @@ def test_quick_campaign_end_to_end_resumes_and_re_renders(tmp_path: Path, capsys
     assert json.loads((exp / "tables.json").read_text()) == json.loads((out / "tables.json").read_text())
     assert not list(exp.rglob("checkpoint*")) and not list(exp.rglob("timeseries.csv"))
     assert len(list(exp.rglob("timeseries.csv.gz"))) == 16 * 3
-    assert sorted(p.parent.name for p in exp.rglob("actor.onnx")) == [
-        f"task{t}_algorithm-il-td3_seed-{k}" for t in (1, 2) for k in (0, 1)]
+    assert sorted(p.parent.name for p in exp.rglob("actor.onnx")) == sorted(  # every trained actor
+        f"task{t}_algorithm-{a}_seed-{k}" for t in (1, 2) for a in ("ddpg", "il-td3", "td3") for k in (0, 1))
+    assert len(list(exp.rglob("handover.json"))) == 12 and len(list(exp.rglob("policy.json"))) == 12
     assert main(["report", str(out), "--export", str(out)]) == 2
 
 

@@ -12,7 +12,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("folder", type=Path, help="output folder of uuvrl sweep or uuvrl reproduce")
     p.add_argument("--export", type=Path, default=None, metavar="DEST",
                    help="reproduce folders: copy the report, figures, per-seed results, gzipped time "
-                        "series and IL-TD3 policies (no checkpoints) to DEST and render it there")
+                        "series and every trained actor (ONNX + policy.json; no checkpoints) to DEST "
+                        "and render it there")
 
 
 def run(args: argparse.Namespace) -> int:

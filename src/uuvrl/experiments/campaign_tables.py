@@ -265,28 +265,37 @@ def _cell(values: Sequence[float], digits: int = 3, unit: str = "", flag_above: 
     return f"{iv.fmt(digits, unit=unit)}<br>seeds: {each}", iv
 
 
+def _peak(m: Mapping[str, Any]) -> float:
+    return m.get("thruster_peak_n", math.nan)  # metrics written before the peak was recorded: n/a
+
+
 def usage_table(data: CampaignData, task: str) -> tuple[list[str], list[dict[str, Any]]]:
     """Mean sum |F| per scenario (N): PID, each other baseline (its run's usage and change vs
     PID), each algorithm (IQM, interval, every seed) and the change vs PID
-    (``usage / usage_PID - 1`` per seed, IQM and interval)."""
+    (``usage / usage_PID - 1`` per seed, IQM and interval); then the peak sum |F| of each
+    (the PID's, a baseline's, the IQM over seeds and every seed)."""
     algos, bases = _algos(data, task), _baselines(data, task)
     lines = ["| scenario | PID [N] | " + "".join(f"{n} [N], vs PID | " for n in _baseline_labels(data, task))
-             + " | ".join(f"{_label(a)} [N] | vs PID" for a in algos) + " |",
-             "|---" * (2 + len(bases) + 2 * len(algos)) + "|"]
+             + " | ".join(f"{_label(a)} [N] | vs PID | peak [N]" for a in algos) + " |",
+             "|---" * (2 + len(bases) + 3 * len(algos)) + "|"]
     raw = []
     for sc in _scenarios_of(data, task):
         pid = data.pid_metric(task, sc, _usage)
-        cells = [f"{pid:.1f}"]
+        cells = [f"{pid:.1f} (peak {data.pid_metric(task, sc, _peak):.1f})"]
         for b in bases:
             v = data.baseline_metric(task, b, sc, _usage)
-            cells.append(f"{v:.1f} ({_change(v, pid)})")
+            cells.append(f"{v:.1f} ({_change(v, pid)}; peak {data.baseline_metric(task, b, sc, _peak):.1f})")
         for a in algos:
             vals = data.metric(task, a, sc, _usage)
             text, iv = _cell(vals, 3)
             change = seed_iqm([v / pid - 1 for v in vals])
-            cells += [text, _pct_iqm(change)]
+            peaks = data.metric(task, a, sc, _peak)
+            peak_text, peak_iv = _cell(peaks, 3)
+            cells += [text, _pct_iqm(change), peak_text if any(map(math.isfinite, peaks)) else "n/a"]
             raw.append({"task": task, "scenario": sc, "algorithm": a, "pid": pid, "values": vals,
-                        "usage": iv.to_dict(), "extra_vs_pid": change.to_dict()})
+                        "usage": iv.to_dict(), "extra_vs_pid": change.to_dict(),
+                        "pid_peak": data.pid_metric(task, sc, _peak), "peak_values": peaks,
+                        "peak": peak_iv.to_dict()})
         lines.append(f"| {sc} | {' | '.join(cells)} |")
     return lines, raw
 
@@ -421,3 +430,82 @@ def convergence_table(data: CampaignData, task: str, window: int, fraction: floa
               f"{window} episodes; a larger number is slower)."]
     return lines, {"task": task, "window": window, "fraction": fraction, "episodes": eps,
                    "iqm": {a: iv.to_dict() for a, iv in ivs.items()}}
+
+
+# ---- learning milestones and returns ----------------------------------------------------------
+HANDOVER_FILE = "handover.json"
+"""A run's :func:`uuvrl.learning.validation.handover`, cached (it flies the PID on 20 episodes)."""
+HANDOVER_TOLERANCE = 0.10
+"""The first RL episodes keep the PID's level when their reward per step is at most this much worse."""
+
+
+def run_handover(data: CampaignData, res: Mapping[str, Any]) -> dict[str, float] | None:
+    """The run's first 20 RL episodes beside the paper PID on the same starts
+    (:func:`uuvrl.learning.validation.handover`), read from ``handover.json`` or computed and
+    written there; None where the run has no RL episode."""
+    from uuvrl.io import read_json, write_json
+    from uuvrl.learning.validation import handover
+
+    run = data.out / RUNS_DIR / res["run_id"]
+    path = run / HANDOVER_FILE
+    if path.exists():
+        return dict(read_json(path))
+    try:
+        h = handover(run)
+    except ValueError:  # no RL episode (an imitation-only run)
+        return None
+    write_json(path, h)
+    return h
+
+
+def milestones_table(data: CampaignData, task: str) -> tuple[list[str], list[dict[str, Any]]]:
+    """Per algorithm and seed: does learning start from the PID's level (the first 20 RL
+    episodes' mean reward per step / the PID's on the same starts; rewards are negative, so 1.1
+    is 10 % worse) and how many RL episodes until its validation score first beats the PID
+    (:func:`uuvrl.learning.validation.episodes_to_beat_pid`; runs without validation say so)."""
+    from uuvrl.learning.validation import VALIDATION_FILE, episodes_to_beat_pid
+
+    lines = ["| algorithm | first 20 RL episodes / PID, reward per step (per seed) | within "
+             f"{HANDOVER_TOLERANCE:.0%} | RL episodes until validation beats the PID (per seed) |",
+             "|---|---|---|---|"]
+    raw = []
+    for a in _algos(data, task):
+        ratios, beats = [], []
+        for r in data.train[task][a]:
+            h = run_handover(data, r)
+            ratios.append(math.nan if h is None else float(h["ratio"]))
+            run = data.out / RUNS_DIR / r["run_id"]
+            beats.append("no validation" if not (run / VALIDATION_FILE).exists()
+                         else episodes_to_beat_pid(run))
+        within = sum(v <= 1 + HANDOVER_TOLERANCE for v in ratios if math.isfinite(v))
+        beat_text = ", ".join(b if isinstance(b, str) else "never" if b is None else str(b) for b in beats)
+        ratio_text = ", ".join("n/a" if not math.isfinite(v) else f"{v:.3g}" for v in ratios)
+        lines.append(f"| {_label(a)} | {ratio_text} | {within}/{len(ratios)} | {beat_text} |")
+        raw.append({"task": task, "algorithm": a, "handover_ratio": ratios, "within_tolerance": within,
+                    "episodes_to_beat_pid": beats})
+    return lines, raw
+
+
+def _return(m: Mapping[str, Any]) -> float:
+    return m["return"]
+
+
+def return_table(data: CampaignData, task: str) -> tuple[list[str], list[dict[str, Any]]]:
+    """Each scenario's return (the task's reward summed over the episode): the PID's, each
+    algorithm's IQM [interval] and every seed, and how many seeds earn more than the PID."""
+    algos = _algos(data, task)
+    lines = ["| scenario | PID | " + " | ".join(f"{_label(a)} | seeds above PID" for a in algos) + " |",
+             "|---" * (2 + 2 * len(algos)) + "|"]
+    raw = []
+    for sc in _scenarios_of(data, task):
+        pid = data.pid_metric(task, sc, _return)
+        cells = [f"{pid:.4g}"]
+        for a in algos:
+            vals = data.metric(task, a, sc, _return)
+            text, iv = _cell(vals, 4)
+            above = sum(v > pid for v in vals if math.isfinite(v))
+            cells += [text, f"{above}/{len(vals)}"]
+            raw.append({"task": task, "scenario": sc, "algorithm": a, "pid": pid, "values": vals,
+                        "return": iv.to_dict(), "seeds_above_pid": above})
+        lines.append(f"| {sc} | {' | '.join(cells)} |")
+    return lines, raw

@@ -42,6 +42,7 @@ import numpy as np
 from uuvrl.experiments.campaign_file import CAMPAIGN_FILE, PAPER_BASELINE, settings_of
 from uuvrl.experiments.campaign_tables import (
     DIVERGED_M,
+    HANDOVER_FILE,
     UNITS,
     CampaignData,
     _algos,
@@ -58,7 +59,9 @@ from uuvrl.experiments.campaign_tables import (
     divergence_table,
     error_table,
     load_campaign,
+    milestones_table,
     read_progress_csv,
+    return_table,
     reward_blocks_table,
     settling_from_series,
     settling_table,
@@ -487,7 +490,19 @@ def render_campaign_report(out_dir: str | Path) -> Path:
                      "paper's PID in parentheses." if data.baselines.get(task) else ""),
                   "", *e_lines, ""]
         u_lines, u_raw = usage_table(data, task)
-        lines += ["### Thruster usage (mean Σ|F| per step)", "", *u_lines, ""]
+        lines += ["### Thruster usage (Σ|F| per step: mean over the episode, and its peak)", "",
+                  *u_lines, ""]
+        r_lines, r_raw = return_table(data, task)
+        lines += ["### Return (the task's reward summed over the episode; higher is better)", "",
+                  *r_lines, ""]
+        m_lines, m_raw = milestones_table(data, task)
+        lines += ["### Learning milestones", "",
+                  "Does learning start from the PID's level, and when does it pass it? First: the "
+                  "mean reward per step of each seed's first 20 RL episodes (after any imitation "
+                  "or warm-up phase) divided by the paper PID's on the very same episodes (rewards "
+                  "are negative: 1.1 is 10 % worse, below 1 better). Then the RL episodes until the "
+                  "validation score (train.validate_every, docs/learning.md) first beats the PID's.",
+                  "", *m_lines, ""]
         s_lines, s_raw = settling_table(data, task)
         lines += [f"### Settling time (bands {CLAIM_BANDS['z']} m, {CLAIM_BANDS['phi']} rad) and "
                   "overshoot", "", *s_lines, ""]
@@ -497,7 +512,8 @@ def render_campaign_report(out_dir: str | Path) -> Path:
         lines += ["### Responses (PID vs IL-TD3, first seed; applied thrust per thruster below)", ""]
         lines += [f"![{f}]({f})" for f in figs]
         lines.append("")
-        tables[task] = {"reward_blocks": t_raw, "errors": e_raw, "usage": u_raw, "settling": s_raw,
+        tables[task] = {"reward_blocks": t_raw, "errors": e_raw, "usage": u_raw, "returns": r_raw,
+                        "milestones": m_raw, "settling": s_raw,
                         "convergence": c_raw, "block": block, "diverged": diverged[task]}
         if data.baselines.get(task):
             tables[task]["baselines"] = baseline_values(data, task)
@@ -516,16 +532,19 @@ def render_campaign_report(out_dir: str | Path) -> Path:
 
 EXPORT_TOP = ("REPORT.md", "campaign.json", "claims.json", "tables.json", "summary.json", "specs.json",
               "results.csv")
-EXPORT_RUN = ("result.json", "config.yaml", "progress.csv")
+EXPORT_RUN = ("result.json", "config.yaml", "progress.csv",
+              "validation.csv",  # uuvrl.learning.validation.VALIDATION_FILE (not imported: torch)
+              HANDOVER_FILE)
 EXPORT_POLICY = ("actor.onnx", "actor.safetensors", "policy.json")
 
 
-def export_campaign(out_dir: str | Path, dest: str | Path, policies: Sequence[str] = ("il-td3",)) -> Path:
+def export_campaign(out_dir: str | Path, dest: str | Path, policies: Sequence[str] | None = None) -> Path:
     """Copy what a reproduce folder's report is made of into ``dest`` (for committing): the top-level
-    tables and figures, each run's ``result.json``, ``config.yaml``, ``progress.csv``, evaluation
-    ``metrics.json`` and gzipped ``timeseries.csv.gz``, and the policy files of the runs whose
-    algorithm is in ``policies``; no checkpoints, TensorBoard logs or worker files. The report is
-    then rendered again in ``dest``, so ``uuvrl report DEST`` works on the copy."""
+    tables and figures, each run's ``result.json``, ``config.yaml``, ``progress.csv``,
+    ``validation.csv`` and ``handover.json``, evaluation ``metrics.json`` and gzipped
+    ``timeseries.csv.gz``, and the policy files (ONNX, safetensors, policy.json) of every trained
+    run, or of those whose algorithm is in ``policies``; no checkpoints, TensorBoard logs or worker
+    files. The report is then rendered again in ``dest``, so ``uuvrl report DEST`` works on the copy."""
     src, dst = Path(out_dir), Path(dest)
     if src.resolve() == dst.resolve():
         raise ValueError(f"--export {dest}: choose a folder other than the campaign folder")
@@ -540,7 +559,8 @@ def export_campaign(out_dir: str | Path, dest: str | Path, policies: Sequence[st
         rsrc, rdst = src / RUNS_DIR / r["run_id"], dst / RUNS_DIR / r["run_id"]
         rdst.mkdir(parents=True, exist_ok=True)
         algo = (r.get("params") or {}).get("algorithm")
-        for name in (*EXPORT_RUN, *(EXPORT_POLICY if algo in policies else ())):
+        keep = r.get("kind") == "train" and (policies is None or algo in policies)
+        for name in (*EXPORT_RUN, *(EXPORT_POLICY if keep else ())):
             if (rsrc / name).exists():
                 shutil.copy2(rsrc / name, rdst / name)
         for sdir in sorted(p for p in (rsrc / "eval").glob("*") if p.is_dir()):
