@@ -269,6 +269,10 @@ def _peak(m: Mapping[str, Any]) -> float:
     return m.get("thruster_peak_n", math.nan)  # metrics written before the peak was recorded: n/a
 
 
+def _peak_text(v: float) -> str:
+    return f"{v:.1f}" if math.isfinite(v) else "n/a"
+
+
 def usage_table(data: CampaignData, task: str) -> tuple[list[str], list[dict[str, Any]]]:
     """Mean sum |F| per scenario (N): PID, each other baseline (its run's usage and change vs
     PID), each algorithm (IQM, interval, every seed) and the change vs PID
@@ -281,10 +285,11 @@ def usage_table(data: CampaignData, task: str) -> tuple[list[str], list[dict[str
     raw = []
     for sc in _scenarios_of(data, task):
         pid = data.pid_metric(task, sc, _usage)
-        cells = [f"{pid:.1f} (peak {data.pid_metric(task, sc, _peak):.1f})"]
+        cells = [f"{pid:.1f} (peak {_peak_text(data.pid_metric(task, sc, _peak))})"]
         for b in bases:
             v = data.baseline_metric(task, b, sc, _usage)
-            cells.append(f"{v:.1f} ({_change(v, pid)}; peak {data.baseline_metric(task, b, sc, _peak):.1f})")
+            peak = _peak_text(data.baseline_metric(task, b, sc, _peak))
+            cells.append(f"{v:.1f} ({_change(v, pid)}; peak {peak})")
         for a in algos:
             vals = data.metric(task, a, sc, _usage)
             text, iv = _cell(vals, 3)
