@@ -20,6 +20,7 @@ from uuvrl.learning.validation import (
     Validator,
     episodes_to_beat_pid,
     read_validation,
+    validated_actor_path,
     validation_env_options,
 )
 
@@ -102,6 +103,37 @@ def test_run_exports_the_best_actor_and_keeps_the_last(tmp_path: Path) -> None:
         assert not all(torch.equal(last[k], best[k]) for k in best)
     n = episodes_to_beat_pid(run)
     assert n is None or (n in (2, 4) and scores[[0, 2, 4].index(n)] < 1.0)
+
+
+def test_kept_validated_actors_rescore_to_their_validation_rows(tmp_path: Path) -> None:
+    """``train.keep_validated_actors``: every validated actor is kept by episode, the last equals
+    last/, the best equals best/, and flying a kept actor again on the same validation episodes
+    gives its row's score (so selection rules can be compared after training). Off by default."""
+    from uuvrl.learning.export import load_actor
+
+    Trainer(_cfg(), tmp_path / "plain").run()
+    assert not (tmp_path / "plain" / "validated").exists()
+    run = tmp_path / "run"
+    cfg = _cfg(keep_validated_actors=True)
+    Trainer(cfg, run).run()
+    rows = read_validation(run / "validation.csv")
+    kept = sorted(p.name for p in (run / "validated").iterdir())
+    assert kept == ["episode-0000.safetensors", "episode-0002.safetensors", "episode-0004.safetensors"]
+    last, best = _tensors(run / "last" / "actor.safetensors"), _tensors(run / "best" / "actor.safetensors")
+    k4 = _tensors(validated_actor_path(run, 4))
+    assert all(torch.equal(k4[k], last[k]) for k in last)
+    best_episode = int(rows[int(np.argmin([float(r["score"]) for r in rows]))]["episode"])
+    kb = _tensors(validated_actor_path(run, best_episode))
+    assert all(torch.equal(kb[k], best[k]) for k in best)
+    (tmp_path / "again").mkdir()
+    plain = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, keep_validated_actors=False))
+    again = Validator(plain, tmp_path / "again")
+    again.start()
+    for r in rows:
+        again(load_actor(validated_actor_path(run, int(r["episode"]))), int(r["episode"]), 0, "rescore")
+    rescored = read_validation(tmp_path / "again" / "validation.csv")
+    assert [float(r["score"]) for r in rescored] == pytest.approx([float(r["score"]) for r in rows], rel=1e-6)
+    assert not (tmp_path / "again" / "validated").exists()
 
 
 def test_resume_keeps_validation_rows_up_to_the_checkpoint(tmp_path: Path) -> None:

@@ -291,6 +291,9 @@ class TrainConfig:
         0.0, "task 1: share of validation episodes started in the far region (a large descent or "
              "climb with large roll and pitch, the kind of the paper's test); 0 = the task's uniform "
              "draws", 0.0, 1.0)
+    keep_validated_actors: bool = _f(
+        False, "also keep every validated actor, as RUN_DIR/validated/episode-NNNN.safetensors "
+               "(about 330 kB each; for comparing selection rules after training)")
     torch_threads: int = _f(1, "torch.set_num_threads for this process", 1, 1024)
     sim_threads: int = _f(
         1, "numba.set_num_threads for the simulator (idle OpenMP workers spin and slow torch)", 1, 1024

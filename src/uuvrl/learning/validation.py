@@ -25,7 +25,9 @@ each new best score writes ``best/actor.safetensors``. The untrained actor is va
 (episode 0, phase ``init``): a residual actor starts as its PID (score 1), so the exported
 controller is the PID itself unless a trained checkpoint beat it on the validation episodes.
 At the end the run exports the best actor as ``actor.onnx`` / ``policy.json`` (what
-``uuvrl evaluate`` loads) and the last one in ``last/``.
+``uuvrl evaluate`` loads) and the last one in ``last/``. With ``train.keep_validated_actors``
+every validated actor stays in ``validated/`` too, so selection rules (another validation set,
+a longer one) can be compared afterwards on the very same training.
 """
 
 from __future__ import annotations
@@ -44,6 +46,15 @@ from uuvrl.learning.config import Config
 VALIDATION_FILE = "validation.csv"
 BEST_DIR = "best"
 LAST_DIR = "last"
+VALIDATED_DIR = "validated"
+"""With ``train.keep_validated_actors``: every validated actor, by episode (:func:`validated_actor_path`)."""
+
+
+def validated_actor_path(run_dir: str | Path, episode: int) -> Path:
+    """Where ``train.keep_validated_actors`` keeps the actor validated after ``episode``."""
+    return Path(run_dir) / VALIDATED_DIR / f"episode-{episode:04d}.safetensors"
+
+
 VALIDATION_COLUMNS: tuple[str, ...] = (
     "episode", "env_steps", "phase", "score", "depth_mae_m", "attitude_mae_rad", "thrust_abs_n",
     "pid_depth_mae_m", "pid_attitude_mae_rad", "pid_thrust_abs_n", "best",
@@ -167,12 +178,15 @@ class Validator:
         score = errs.total / max(self.pid.total, 1e-12)
         self.last_score = score
         best = score < self.best_score
+        from uuvrl.learning.export import save_actor
+
         if best:
             self.best_score, self.best_episode = score, episode
-            from uuvrl.learning.export import save_actor
-
             (self.run_dir / BEST_DIR).mkdir(exist_ok=True)
             save_actor(actor, self.run_dir / BEST_DIR / "actor.safetensors")  # type: ignore[arg-type]
+        if self.cfg.train.keep_validated_actors:
+            (self.run_dir / VALIDATED_DIR).mkdir(exist_ok=True)
+            save_actor(actor, validated_actor_path(self.run_dir, episode))  # type: ignore[arg-type]
         row = {"episode": episode, "env_steps": env_steps, "phase": phase, "score": score,
                "depth_mae_m": errs.depth_mae_m, "attitude_mae_rad": errs.attitude_mae_rad,
                "thrust_abs_n": errs.thrust_abs_n, "pid_depth_mae_m": self.pid.depth_mae_m,
@@ -263,5 +277,6 @@ def handover(run_dir: str | Path, first: int = 20,
             "ratio": learner / pid_level if pid_level else math.nan}
 
 
-__all__ = ["BEST_DIR", "LAST_DIR", "VALIDATION_COLUMNS", "VALIDATION_DOMAIN", "VALIDATION_FILE",
-           "Validator", "episodes_to_beat_pid", "handover", "read_validation", "validation_env_options"]
+__all__ = ["BEST_DIR", "LAST_DIR", "VALIDATED_DIR", "VALIDATION_COLUMNS", "VALIDATION_DOMAIN",
+           "VALIDATION_FILE", "Validator", "episodes_to_beat_pid", "handover", "read_validation",
+           "validated_actor_path", "validation_env_options"]
