@@ -6,6 +6,7 @@
 # (from the repository root, PYTHONPATH=src or uuvrl installed). The runs stay in $OUT.
 # Variants: NAME=task1-x results/residual/commands.sh task1 --set algo.exploration_noise=0.1
 # Another preset: PRESET=configs/paper/task1-il-td3.yaml SEQUENTIAL=1 NAME=... (one run per seed).
+# Evaluate and summarise a trained $OUT/$NAME again, without training: EVAL_ONLY=1 NAME=...
 set -euo pipefail
 TASK=${1:-task1}
 shift || true
@@ -14,7 +15,9 @@ HERE=results/residual
 NAME=${NAME:-$TASK}
 SEEDS=${SEEDS:-3}
 PRESET=${PRESET:-configs/residual/$TASK-residual-td3.yaml}
-if [ -n "${SEQUENTIAL:-}" ]; then  # learners without a stacked seed batch (td3-bc): one run per seed
+if [ -n "${EVAL_ONLY:-}" ]; then
+  echo "evaluating $OUT/$NAME without training"
+elif [ -n "${SEQUENTIAL:-}" ]; then  # learners without a stacked seed batch (td3-bc): one run per seed
   for s in $(seq 0 $((SEEDS - 1))); do
     nice -n 5 python -m uuvrl train "$PRESET" --set train.seed="$s" --set train.progress_bar=false \
         "$@" --out "$OUT/$NAME/seed-$s"

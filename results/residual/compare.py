@@ -1,7 +1,9 @@
 """One table over residual-TD3 variants (results/residual/NAME*): per seed, the depth error
 change against the PID on the task's three paper scenarios, the worst roll/pitch error, the
 thrust change, the held-out test score (generalisation.py; PID = 1), the best validation score
-and the RL episodes until validation first beat the PID. Usage: compare.py OUT.md NAME [NAME ...]
+the RL episodes until validation first beat the PID, and whether the seed meets issue 17's
+task-1 bars (depth error at most the PID's on normal and fault, at most half of it under the
+current, roll and pitch error at most 0.02 rad on all three). Usage: compare.py OUT.md NAME [NAME ...]
 """
 
 from __future__ import annotations
@@ -26,14 +28,15 @@ def _validation(path: Path) -> tuple[float | None, int | None]:
 
 def main(out: Path, names: list[str]) -> None:
     lines = ["| variant | seed | depth change normal / current / fault | worst roll, pitch MAE rad | "
-             "thrust change | test score | best validation (episode first < 1) | beats PID on all 3 |",
-             "|---|---|---|---|---|---|---|---|"]
+             "thrust change | test score | best validation (episode first < 1) | beats PID on all 3 | "
+             "issue bars |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for name in names:
         rows = json.loads((HERE / f"{name}-summary.json").read_text())
         gen_path = HERE / f"{name}-generalisation.json"
         gen = json.loads(gen_path.read_text()) if gen_path.exists() else []
         seeds = sorted({r["seed"] for r in rows})
-        wins = 0
+        wins = bars = 0
         for s in seeds:
             mine = {r["scenario"].split("-")[1]: r for r in rows if r["seed"] == s}
             ch = [mine[k]["z_change"] for k in ("normal", "current", "fault")]
@@ -42,14 +45,16 @@ def main(out: Path, names: list[str]) -> None:
             test = next((g["test_score"] for g in gen if g["run"].endswith(f"seed-{s}")), None)
             best, first = _validation(HERE / name / f"seed-{s}" / "validation.csv")
             all3 = all(c <= 0 for c in ch)
+            meets = ch[0] <= 0 and ch[2] <= 0 and ch[1] <= -0.5 and att <= 0.02
             wins += all3
+            bars += meets
             lines.append(
                 f"| {name} | {s} | {' / '.join(f'{c:+.0%}' for c in ch)} | {att:.4f} | {usage:+.0%} | "
                 f"{'' if test is None else f'{test:.2f}'} | "
                 f"{'' if best is None else f'{best:.2f}'} ({'' if first is None else first}) | "
-                f"{'yes' if all3 else 'no'} |")
-        lines.append(f"| **{name}** | | **{wins} of {len(seeds)} seeds at or below the PID on all three** "
-                     "| | | | | |")
+                f"{'yes' if all3 else 'no'} | {'yes' if meets else 'no'} |")
+        lines.append(f"| **{name}** | | **{wins} of {len(seeds)} seeds at or below the PID on all three**, "
+                     f"**{bars} meet the bars** | | | | | | |")
     out.write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

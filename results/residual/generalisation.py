@@ -2,7 +2,8 @@
 
 For each run folder: its exported actor flies 16 episodes of its own env (random starts and
 targets, a current in 60 %, a fault in 40 %, model mismatch; uuvrl.learning.validation's
-VALIDATION_DOMAIN) drawn from seed 4242, never used in training or validation; the score is
+VALIDATION_DOMAIN) drawn from seed 4242, never used in training or validation, the same for every run (a run's
+own validation settings, such as far starts, are not carried over); the score is
 its summed tracking error over the paper PID's on the same episodes (1 = the PID, lower is
 better). Usage: generalisation.py OUT.json RUN [RUN ...]
 """
@@ -27,7 +28,8 @@ def main(out: Path, runs: list[Path]) -> None:
     for run in runs:
         cfg = read_run_config(run)
         cfg = dataclasses.replace(cfg, train=dataclasses.replace(
-            cfg.train, validation_seed=TEST_SEED, validation_episodes=TEST_EPISODES, validation_domain={}))
+            cfg.train, validation_seed=TEST_SEED, validation_episodes=TEST_EPISODES, validation_domain={},
+            validation_far_start_probability=0.0, keep_validated_actors=False))
         with tempfile.TemporaryDirectory() as tmp:
             v = Validator(cfg, Path(tmp))
             v.start()
