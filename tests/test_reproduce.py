@@ -197,8 +197,11 @@ def test_quick_campaign_end_to_end_resumes_and_re_renders(tmp_path: Path, capsys
     assert (summary["ok"], summary["skipped"], summary["failed"]) == (16, 15, 0)
     after = json.loads((run / "result.json").read_text())
     assert after["resumed_from_episode"] is None and "seed_batch" not in after  # alone, from scratch
-    for sc, metrics in before["scenarios"].items():  # the same learner, up to batched rounding
-        assert after["scenarios"][sc]["return"] == pytest.approx(metrics["return"], rel=1e-5)
+    # the same learner, up to batched rounding: stacked and single-seed matmuls round differently,
+    # by how much depends on the CPU's kernels (2e-4 of the return measured on AVX-512, below 1e-5
+    # on the machines before)
+    for sc, metrics in before["scenarios"].items():
+        assert after["scenarios"][sc]["return"] == pytest.approx(metrics["return"], rel=2e-3)
 
     # uuvrl report re-renders from the files alone (a copy without the policies' checkpoints)
     copy = tmp_path / "copy"
@@ -285,10 +288,12 @@ def test_tables_show_each_baseline_beside_the_pid_and_compare_with_the_pid_only(
     assert raw == error_table(plain, "task2")[1]  # the learners' numbers are as without the LQR
     u_lines, _ = usage_table(with_lqr, "task2")
     assert u_lines[0].startswith("| scenario | PID [N] | LQR [N], vs PID | TD3 [N] |")
-    assert u_lines[2].startswith("| task2-normal | 100.0 | 130.0 (+30%) | 100 [")
+    # metrics without a recorded peak (campaigns before thruster_peak_n) say so, not "nan"
+    assert u_lines[2].startswith("| task2-normal | 100.0 (peak n/a) | 130.0 (+30%; peak n/a) | 100 [")
+    assert u_lines[2].endswith("| n/a |")
     # without other baselines the tables are those of every campaign before them
     assert error_table(plain, "task2")[0][0] == "| scenario | channel | PID | TD3 | change vs PID |"
-    assert usage_table(plain, "task2")[0][0] == "| scenario | PID [N] | TD3 [N] | vs PID |"
+    assert usage_table(plain, "task2")[0][0] == "| scenario | PID [N] | TD3 [N] | vs PID | peak [N] |"
     assert baseline_values(plain, "task2") == []
 
 

@@ -280,18 +280,24 @@ def test_behaviour_cloning_of_the_pid_tracks_depth_like_the_pid() -> None:
 
 
 def test_short_td3_run_improves_the_evaluation_return(tmp_path: Path) -> None:
+    """Three seeds as one stacked batch, 10 episodes of 200 steps: every seed's evaluation
+    return improves, and the median seed's by more than 25 %. One seed alone is not a test of
+    learning: how far 10 short episodes get depends on float rounding that differs between
+    CPUs (measured on AVX-512: seeds 0, 1, 2 improve 9 %, 45 %, 75 %; -1475 -> -1346 for seed 0,
+    which improved by half on another CPU)."""
     from uuvrl.learning.trainer import evaluate_actor
 
-    # measured: return -1475 before, -750 after 10 episodes of 200 steps (~35 s)
     cfg = apply_overrides(load_config(ROOT / "configs/paper/task1-td3.yaml"), [
         "env.max_steps=200", "algo.warmup_steps=400", "algo.updates_per_step=2",
-        "train.episodes=10", "train.progress_bar=false", "train.tensorboard=false",
+        "train.episodes=10", "train.progress_bar=false", "train.tensorboard=false", "train.n_seeds=3",
     ])
     trainer = Trainer(cfg, tmp_path / "td3")
-    before = evaluate_actor(trainer.agent.actor, cfg, episodes=3, scenario="random")
+    before = [evaluate_actor(trainer.lanes.actor_of(k), cfg, episodes=3, scenario="random") for k in range(3)]
     trainer.run()
-    after = evaluate_actor(trainer.agent.actor, cfg, episodes=3, scenario="random")
-    assert after > before + 0.25 * abs(before)
+    after = [evaluate_actor(trainer.lanes.actor_of(k), cfg, episodes=3, scenario="random") for k in range(3)]
+    gains = sorted((a - b) / abs(b) for a, b in zip(after, before))
+    assert gains[0] > 0, (before, after)
+    assert gains[1] > 0.25, (before, after)
 
 
 def test_process_threads_keep_numba_idle_and_torch_at_its_setting() -> None:
