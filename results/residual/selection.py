@@ -1,0 +1,167 @@
+"""Which validation rule picks the checkpoint that wins from the paper's start? (issue 17)
+
+For runs trained with ``train.keep_validated_actors`` (every validated actor kept in
+``RUN/validated/``), each kept actor is scored again under several selection rules, on the very
+same training, and also flown from the paper's start on the three task-1 scenarios:
+
+- ``run``: the run's own validation score (``validation.csv``, what it exported by);
+- ``uniform8``: 8 validation episodes without far starts (the rule before
+  ``train.validation_far_start_probability``);
+- ``far16``: 16 validation episodes, 30 % of them far starts (the run's rule with twice the
+  episodes: is the rest selection noise?);
+- ``last``: the last validated actor.
+
+Each rule picks the actor with its lowest score (the last: the final one); the table gives the
+picked episode and its depth error change against the PID on task1-normal / -current / -fault
+(10-60 s, ``uuvrl evaluate``'s window), the worst roll/pitch error, and whether the pick meets
+issue 17's task-1 bars. The ``oracle`` row (the actor with the best mean depth change on the
+three scenarios) is the bound a rule could reach; it uses the test scenarios, so it is not a
+rule. ``OUT.png`` beside ``OUT.json`` plots, per seed, each rule's score and the mean depth
+error ratio to the PID over the three paper scenarios against the episode.
+Usage: selection.py OUT.json RUN/seed-0 [RUN/seed-1 ...]; then
+``selection.py --export RULE OUT.json DEST`` writes each seed's pick under RULE as a run folder
+``DEST/seed-N/`` (``actor.onnx`` and ``policy.json`` with the picked
+``selected_episode``), which ``uuvrl evaluate --controller`` loads.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from uuvrl.experiments.evaluation import evaluate, load_controller
+from uuvrl.experiments.scenarios import load_scenario
+from uuvrl.learning.export import load_actor
+from uuvrl.learning.run_folder import read_run_config
+from uuvrl.learning.validation import VALIDATED_DIR, Validator, read_validation, validated_actor_path
+
+SCENARIOS = ("task1-normal", "task1-current", "task1-fault")
+RULES = {"uniform8": {"validation_episodes": 8, "validation_far_start_probability": 0.0},
+         "far16": {"validation_episodes": 16, "validation_far_start_probability": 0.3}}
+
+
+def _paper(run: Path, actor_file: Path) -> dict[str, Any]:
+    """The kept actor flown (with its PID) on the three scenarios: depth MAE, worst attitude MAE."""
+    with tempfile.TemporaryDirectory() as tmp:
+        shutil.copy(run / "policy.json", Path(tmp) / "policy.json")
+        shutil.copy(actor_file, Path(tmp) / "actor.safetensors")
+        loaded = load_controller(tmp)
+        out = {}
+        for name in SCENARIOS:
+            _, m = evaluate(loaded, load_scenario(name))
+            ch = m["mean"]["channels"]
+            out[name] = {"z": ch["z"]["mae_window"], "att": max(ch["phi"]["mae_window"], ch["theta"]["mae_window"])}
+    return out
+
+
+def _pid() -> dict[str, float]:
+    loaded = load_controller("pid")
+    return {name: evaluate(loaded, load_scenario(name))[1]["mean"]["channels"]["z"]["mae_window"]
+            for name in SCENARIOS}
+
+
+def _rescore(run: Path, episodes: list[int], rule: dict[str, Any]) -> dict[int, float]:
+    cfg = read_run_config(run)
+    cfg = dataclasses.replace(cfg, train=dataclasses.replace(cfg.train, keep_validated_actors=False, **rule))
+    with tempfile.TemporaryDirectory() as tmp:
+        v = Validator(cfg, Path(tmp))
+        v.start()
+        for e in episodes:
+            v(load_actor(validated_actor_path(run, e)), e, 0, "rescore")
+        return {int(r["episode"]): float(r["score"]) for r in read_validation(Path(tmp) / "validation.csv")}
+
+
+def _verdict(paper: dict[str, Any], pid: dict[str, float]) -> dict[str, Any]:
+    ch = {name: paper[name]["z"] / pid[name] - 1 for name in SCENARIOS}
+    att = max(paper[name]["att"] for name in SCENARIOS)
+    return {"changes": ch, "attitude_rad": att,
+            "beats_pid_on_all_3": all(c <= 0 for c in ch.values()),
+            "meets_bars": (ch["task1-normal"] <= 0 and ch["task1-fault"] <= 0
+                           and ch["task1-current"] <= -0.5 and att <= 0.02)}
+
+
+def study(run: Path, pid: dict[str, float]) -> dict[str, Any]:
+    """One seed's kept actors: their scores under each rule, their paper-start verdicts, the picks."""
+    if not (run / VALIDATED_DIR).is_dir():
+        raise SystemExit(f"{run}: no {VALIDATED_DIR}/ (train with train.keep_validated_actors=true)")
+    own = {int(r["episode"]): float(r["score"]) for r in read_validation(run / "validation.csv")}
+    episodes = sorted(own)
+    scores = {"run": own, **{name: _rescore(run, episodes, rule) for name, rule in RULES.items()}}
+    verdicts = {e: _verdict(_paper(run, validated_actor_path(run, e)), pid) for e in episodes}
+    picks = {name: min(episodes, key=lambda e, s=s: (s[e], e)) for name, s in scores.items()}  # type: ignore[misc]
+    picks["last"] = episodes[-1]
+    picks["oracle"] = min(episodes, key=lambda e: sum(verdicts[e]["changes"].values()))
+    return {"run": str(run), "scores": scores, "verdicts": verdicts,
+            "picks": {k: {"episode": e, **verdicts[e]} for k, e in picks.items()}}
+
+
+def main(out: Path, runs: list[Path]) -> None:
+    """``JOBS`` (environment, default 1) seeds at a time, one process each."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    pid = _pid()
+    with ProcessPoolExecutor(max_workers=int(os.environ.get("JOBS", "1"))) as pool:
+        studies = list(pool.map(study, runs, [pid] * len(runs)))
+    result: dict[str, Any] = {"pid_depth_mae_m": pid, "runs": studies}
+    for r in studies:
+        for k, p in r["picks"].items():
+            print(f"{r['run']} {k:9s} episode {p['episode']:4d}: "
+                  + " / ".join(f"{c:+.0%}" for c in p["changes"].values())
+                  + f", attitude {p['attitude_rad']:.4f}, all 3 {p['beats_pid_on_all_3']}, bars {p['meets_bars']}")
+    out.write_text(json.dumps(result, indent=1) + "\n")
+    plot(result, out.with_suffix(".png"))
+
+
+def plot(result: dict[str, Any], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    runs = result["runs"]
+    fig, axes = plt.subplots(1, len(runs), figsize=(3.2 * len(runs), 3.2), sharey=True, squeeze=False)
+    for ax, r in zip(axes[0], runs):
+        episodes = sorted(int(e) for e in r["verdicts"])
+        for name, style in (("run", "-"), ("uniform8", "--"), ("far16", ":")):
+            ax.plot(episodes, [r["scores"][name][e] for e in episodes], style, label=f"validation: {name}")
+        paper = [1 + sum(r["verdicts"][e]["changes"].values()) / 3 for e in episodes]
+        ax.plot(episodes, paper, "k.-", label="paper start: depth error / PID's")
+        ax.axhline(1.0, color="grey", lw=0.8)
+        ax.axhline(0.5, color="grey", lw=0.5, ls="--")
+        ax.set_title(Path(r["run"]).name)
+        ax.set_xlabel("episode")
+        ax.set_ylim(0, 2.5)
+    axes[0][0].set_ylabel("score (PID = 1)")
+    axes[0][0].legend(fontsize=6)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def export(rule: str, study_file: Path, dest: Path) -> None:
+    from uuvrl.learning.export import export_onnx, onnx_checksums, write_policy_json
+
+    for r in json.loads(study_file.read_text())["runs"]:
+        run = Path(r["run"])
+        episode = int(r["picks"][rule]["episode"])
+        out = dest / run.name
+        out.mkdir(parents=True, exist_ok=True)
+        actor = load_actor(validated_actor_path(run, episode))
+        policy = json.loads((run / "policy.json").read_text())
+        sha = export_onnx(actor, policy["action"]["thrust_limit_n"], out / "actor.onnx")
+        write_policy_json({**policy, **onnx_checksums(out / "actor.onnx", sha), "selected_episode": episode,
+                           "selected_by": rule}, out / "policy.json")
+        print(f"{out}: episode {episode} ({rule})")
+
+
+if __name__ == "__main__":
+    if sys.argv[1] == "--export":
+        export(sys.argv[2], Path(sys.argv[3]), Path(sys.argv[4]))
+    else:
+        main(Path(sys.argv[1]), [Path(p) for p in sys.argv[2:]])
