@@ -16,6 +16,13 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 
 
+def meets_task1_bars(normal: float, current: float, fault: float, attitude_rad: float) -> bool:
+    """Issue 17's task-1 bars, from the depth error changes against the PID (-0.5 = half its
+    error) and the worst roll/pitch error: normal and fault at most the PID's, current at most
+    half of it, roll and pitch at most 0.02 rad."""
+    return normal <= 0 and fault <= 0 and current <= -0.5 and attitude_rad <= 0.02
+
+
 def _validation(path: Path) -> tuple[float | None, int | None]:
     if not path.exists():
         return None, None
@@ -45,7 +52,7 @@ def main(out: Path, names: list[str]) -> None:
             test = next((g["test_score"] for g in gen if g["run"].endswith(f"seed-{s}")), None)
             best, first = _validation(HERE / name / f"seed-{s}" / "validation.csv")
             all3 = all(c <= 0 for c in ch)
-            meets = ch[0] <= 0 and ch[2] <= 0 and ch[1] <= -0.5 and att <= 0.02
+            meets = meets_task1_bars(ch[0], ch[1], ch[2], att)
             wins += all3
             bars += meets
             lines.append(

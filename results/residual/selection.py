@@ -35,6 +35,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+from compare import meets_task1_bars  # results/residual/compare.py, beside this script
+
 from uuvrl.experiments.evaluation import evaluate, load_controller
 from uuvrl.experiments.scenarios import load_scenario
 from uuvrl.learning.export import load_actor
@@ -82,8 +84,7 @@ def _verdict(paper: dict[str, Any], pid: dict[str, float]) -> dict[str, Any]:
     att = max(paper[name]["att"] for name in SCENARIOS)
     return {"changes": ch, "attitude_rad": att,
             "beats_pid_on_all_3": all(c <= 0 for c in ch.values()),
-            "meets_bars": (ch["task1-normal"] <= 0 and ch["task1-fault"] <= 0
-                           and ch["task1-current"] <= -0.5 and att <= 0.02)}
+            "meets_bars": meets_task1_bars(ch["task1-normal"], ch["task1-current"], ch["task1-fault"], att)}
 
 
 def study(run: Path, pid: dict[str, float]) -> dict[str, Any]:
