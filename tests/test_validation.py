@@ -165,6 +165,11 @@ def test_residual_first_rl_episodes_stay_at_the_pid_level(tmp_path: Path) -> Non
     Trainer(cfg, run).run()
     h = handover(run)
     assert h["episodes"] == 5 and h["ratio"] <= 1.1, h  # warmup_steps 0: every episode is RL
+    from uuvrl.learning.run_folder import read_progress
+
+    later = handover(run, first=2, skip=3)  # episodes 4 and 5 only
+    rewards = [float(r) for r in read_progress(run / "progress.csv")["mean_step_reward"]]
+    assert later["episodes"] == 2 and later["learner_step_reward"] == pytest.approx(np.mean(rewards[3:5]))
 
 
 @pytest.mark.slow

@@ -244,11 +244,14 @@ def episodes_to_beat_pid(run_dir: str | Path, expert_phases: frozenset[str] = fr
 
 
 def handover(run_dir: str | Path, first: int = 20,
-             expert_phases: frozenset[str] = frozenset({"imitation", "warmup"})) -> dict[str, float]:
+             expert_phases: frozenset[str] = frozenset({"imitation", "warmup"}), skip: int = 0,
+             ) -> dict[str, float]:
     """Does learning start from the PID's level? The mean reward per step of a run's first
     ``first`` RL episodes (progress.csv) beside the paper PID's on the very same episodes (the
     run's reset seeds, so the same starts, targets and drawn worlds), and their ratio
-    ``learner / pid`` (rewards are negative: 1.1 is 10 % worse than the PID)."""
+    ``learner / pid`` (rewards are negative: 1.1 is 10 % worse than the PID). ``skip``: start
+    after that many RL episodes (e.g. those of an actor burn-in, ``algo.actor_burn_in_steps``,
+    whose actor is still the untrained one)."""
     from uuvrl.controllers.base import batch_info
     from uuvrl.learning.episodes import episode_seed, make_env, make_expert
     from uuvrl.learning.run_folder import PROGRESS_FILE, read_progress, read_run_config
@@ -258,7 +261,7 @@ def handover(run_dir: str | Path, first: int = 20,
     progress = read_progress(run_dir / PROGRESS_FILE)
     rl = [(int(e), float(r)) for e, ph, r in zip(progress["episode"], progress["phase"],
                                                 progress["mean_step_reward"])
-          if str(ph) not in expert_phases][:first]
+          if str(ph) not in expert_phases][skip:skip + first]
     if not rl:
         raise ValueError(f"{run_dir}: no RL episodes in {PROGRESS_FILE}")
     env = make_env(cfg)
