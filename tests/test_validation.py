@@ -170,6 +170,8 @@ def test_residual_first_rl_episodes_stay_at_the_pid_level(tmp_path: Path) -> Non
     later = handover(run, first=2, skip=3)  # episodes 4 and 5 only
     rewards = [float(r) for r in read_progress(run / "progress.csv")["mean_step_reward"]]
     assert later["episodes"] == 2 and later["learner_step_reward"] == pytest.approx(np.mean(rewards[3:5]))
+    with pytest.raises(ValueError, match="skip >= 0"):
+        handover(run, skip=-1)
 
 
 @pytest.mark.slow

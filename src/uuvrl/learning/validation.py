@@ -256,6 +256,8 @@ def handover(run_dir: str | Path, first: int = 20,
     from uuvrl.learning.episodes import episode_seed, make_env, make_expert
     from uuvrl.learning.run_folder import PROGRESS_FILE, read_progress, read_run_config
 
+    if first < 1 or skip < 0:
+        raise ValueError(f"handover: first must be >= 1 and skip >= 0, got first={first}, skip={skip}")
     run_dir = Path(run_dir)
     cfg = read_run_config(run_dir)
     progress = read_progress(run_dir / PROGRESS_FILE)
