@@ -284,8 +284,8 @@ def usage_table(data: CampaignData, task: str) -> tuple[list[str], list[dict[str
              "|---" * (2 + len(bases) + 3 * len(algos)) + "|"]
     raw = []
     for sc in _scenarios_of(data, task):
-        pid = data.pid_metric(task, sc, _usage)
-        cells = [f"{pid:.1f} (peak {_peak_text(data.pid_metric(task, sc, _peak))})"]
+        pid, pid_peak = data.pid_metric(task, sc, _usage), data.pid_metric(task, sc, _peak)
+        cells = [f"{pid:.1f} (peak {_peak_text(pid_peak)})"]
         for b in bases:
             v = data.baseline_metric(task, b, sc, _usage)
             peak = _peak_text(data.baseline_metric(task, b, sc, _peak))
@@ -299,7 +299,7 @@ def usage_table(data: CampaignData, task: str) -> tuple[list[str], list[dict[str
             cells += [text, _pct_iqm(change), peak_text if any(map(math.isfinite, peaks)) else "n/a"]
             raw.append({"task": task, "scenario": sc, "algorithm": a, "pid": pid, "values": vals,
                         "usage": iv.to_dict(), "extra_vs_pid": change.to_dict(),
-                        "pid_peak": data.pid_metric(task, sc, _peak), "peak_values": peaks,
+                        "pid_peak": pid_peak, "peak_values": peaks,
                         "peak": peak_iv.to_dict()})
         lines.append(f"| {sc} | {' | '.join(cells)} |")
     return lines, raw
