@@ -7,6 +7,7 @@
 # Variants: NAME=task1-x results/residual/commands.sh task1 --set algo.exploration_noise=0.1
 # Another preset: PRESET=configs/paper/task1-il-td3.yaml SEQUENTIAL=1 NAME=... (one run per seed).
 # Evaluate and summarise a trained $OUT/$NAME again, without training: EVAL_ONLY=1 NAME=...
+# Other seeds: FIRST_SEED=5 SEEDS=5 trains seeds 5-9 (folders seed-5 ... seed-9).
 set -euo pipefail
 TASK=${1:-task1}
 shift || true
@@ -14,19 +15,21 @@ OUT=${OUT:-runs/residual}
 HERE=results/residual
 NAME=${NAME:-$TASK}
 SEEDS=${SEEDS:-3}
+FIRST_SEED=${FIRST_SEED:-0}
+LAST_SEED=$((FIRST_SEED + SEEDS - 1))
 PRESET=${PRESET:-configs/residual/$TASK-residual-td3.yaml}
 if [ -n "${EVAL_ONLY:-}" ]; then
   echo "evaluating $OUT/$NAME without training"
 elif [ -n "${SEQUENTIAL:-}" ]; then  # learners without a stacked seed batch (td3-bc): one run per seed
-  for s in $(seq 0 $((SEEDS - 1))); do
+  for s in $(seq "$FIRST_SEED" "$LAST_SEED"); do
     nice -n 5 python -m uuvrl train "$PRESET" --set train.seed="$s" --set train.progress_bar=false \
         "$@" --out "$OUT/$NAME/seed-$s"
   done
 else
   nice -n 5 python -m uuvrl train "$PRESET" \
-      --set train.n_seeds="$SEEDS" --set train.progress_bar=false "$@" --out "$OUT/$NAME"
+      --set train.n_seeds="$SEEDS" --set train.seed="$FIRST_SEED" --set train.progress_bar=false "$@" --out "$OUT/$NAME"
 fi
-for s in $(seq 0 $((SEEDS - 1))); do
+for s in $(seq "$FIRST_SEED" "$LAST_SEED"); do
   mkdir -p "$HERE/$NAME/seed-$s"
   cp "$OUT/$NAME/seed-$s/"{actor.onnx,policy.json,config.yaml,progress.csv} "$HERE/$NAME/seed-$s/"
   if [ -f "$OUT/$NAME/seed-$s/validation.csv" ]; then
@@ -39,5 +42,5 @@ for s in $(seq 0 $((SEEDS - 1))); do
   done
 done
 nice -n 5 python "$HERE/generalisation.py" "$HERE/$NAME-generalisation.json" \
-    $(for s in $(seq 0 $((SEEDS - 1))); do echo "$OUT/$NAME/seed-$s"; done)
+    $(for s in $(seq "$FIRST_SEED" "$LAST_SEED"); do echo "$OUT/$NAME/seed-$s"; done)
 python "$HERE/summarise.py" "$HERE" "$NAME" "$OUT/$NAME-eval"

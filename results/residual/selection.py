@@ -9,7 +9,11 @@ same training, and also flown from the paper's start on the three task-1 scenari
   ``train.validation_far_start_probability``);
 - ``far16``: 16 validation episodes, 30 % of them far starts (the run's rule with twice the
   episodes: is the rest selection noise?);
-- ``last``: the last validated actor.
+- ``last``: the last validated actor;
+- ``run@N`` (for each N in the environment's ``HORIZONS``, e.g. ``HORIZONS=150``): the run's
+  own rule over the actors of episodes <= N only, i.e. what a run of N episodes would have
+  exported (runs on one CPU are the same up to that episode), and ``last@N`` its actor of
+  episode N.
 
 Each rule picks the actor with its lowest score (the last: the final one); the table gives the
 picked episode and its depth error change against the PID on task1-normal / -current / -fault
@@ -58,7 +62,8 @@ def _paper(run: Path, actor_file: Path) -> dict[str, Any]:
         for name in SCENARIOS:
             _, m = evaluate(loaded, load_scenario(name))
             ch = m["mean"]["channels"]
-            out[name] = {"z": ch["z"]["mae_window"], "att": max(ch["phi"]["mae_window"], ch["theta"]["mae_window"])}
+            out[name] = {"z": ch["z"]["mae_window"],
+                         "att": max(ch["phi"]["mae_window"], ch["theta"]["mae_window"])}
     return out
 
 
@@ -97,6 +102,10 @@ def study(run: Path, pid: dict[str, float]) -> dict[str, Any]:
     verdicts = {e: _verdict(_paper(run, validated_actor_path(run, e)), pid) for e in episodes}
     picks = {name: min(episodes, key=lambda e, s=s: (s[e], e)) for name, s in scores.items()}  # type: ignore[misc]
     picks["last"] = episodes[-1]
+    for n in (int(h) for h in os.environ.get("HORIZONS", "").split()):
+        early = [e for e in episodes if e <= n]
+        picks[f"run@{n}"] = min(early, key=lambda e: (own[e], e))
+        picks[f"last@{n}"] = early[-1]
     picks["oracle"] = min(episodes, key=lambda e: sum(verdicts[e]["changes"].values()))
     return {"run": str(run), "scores": scores, "verdicts": verdicts,
             "picks": {k: {"episode": e, **verdicts[e]} for k, e in picks.items()}}
@@ -114,7 +123,8 @@ def main(out: Path, runs: list[Path]) -> None:
         for k, p in r["picks"].items():
             print(f"{r['run']} {k:9s} episode {p['episode']:4d}: "
                   + " / ".join(f"{c:+.0%}" for c in p["changes"].values())
-                  + f", attitude {p['attitude_rad']:.4f}, all 3 {p['beats_pid_on_all_3']}, bars {p['meets_bars']}")
+                  + f", attitude {p['attitude_rad']:.4f}, all 3 {p['beats_pid_on_all_3']}, "
+                  f"bars {p['meets_bars']}")
     out.write_text(json.dumps(result, indent=1) + "\n")
     plot(result, out.with_suffix(".png"))
 
