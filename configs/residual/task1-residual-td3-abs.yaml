@@ -1,12 +1,13 @@
 # Residual TD3 on task 1, the best task-1 reading measured (results/residual/README.md): the preset
 # task1-residual-td3.yaml with the reward's errors priced as Lambda . abs(e) (tracking_error:
 # absolute, not the paper's square, which makes cm and mrad errors nearly free), F normalised in
-# the reward, 6000 env steps of critic-only burn-in, 150 episodes, and validation on 16 episodes of
+# the reward, 6000 env steps of critic-only burn-in, 220 episodes, and validation on 16 episodes of
 # which 30 % start in the far region (the paper's kind of start: roll and pitch +-1 rad and a
-# 4.8 m descent lie there). 5 seeds (task1-abs-valfar-150-far16): held-out scores 0.39-0.62 of
-# the paper PID's error, robustness suite IQM 0.67 [0.66, 0.69] (seed 0 behind the PID, 1.66);
-# from the paper's start 4 of 5 seeds ahead of the PID on all three task-1 scenarios, 3 of 5
-# within every bar of issue 17 (seed 0 loses by +38..+85 %).
+# 4.8 m descent lie there). 5 seeds (task1-abs-far16-220): every seed ahead of the paper PID's
+# depth error on all three task-1 scenarios from the paper's start (-31..-77 %), 3 of 5 within
+# every bar of issue 17 (seeds 0 and 3 reach -49 % and -41 % of the PID under the current, the
+# bar is -50 %); held-out scores 0.24-0.49 of the PID's error, robustness suite IQM 0.61
+# [0.59, 0.62], every seed ahead (0.48-0.76).
 env:
   task: task1
   scenario: random
@@ -31,7 +32,7 @@ algo:
   warmup_steps: 100  # the PID plus a uniform correction in +/- 0.3, no updates
   actor_burn_in_steps: 6000  # then 10 episodes of critic-only updates, the actor still the PID
 train:
-  episodes: 150
+  episodes: 220
   seed: 0
   checkpoint_every: 10
   validate_every: 5  # score against the PID on the validation episodes; export the best (docs/learning.md)

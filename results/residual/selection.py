@@ -93,19 +93,22 @@ def _verdict(paper: dict[str, Any], pid: dict[str, float]) -> dict[str, Any]:
 
 
 def study(run: Path, pid: dict[str, float]) -> dict[str, Any]:
-    """One seed's kept actors: their scores under each rule, their paper-start verdicts, the picks."""
+    """One seed's kept actors: their scores under each rule, their paper-start verdicts, the picks.
+    ``NO_RESCORE=1`` (environment): only the run's own scores (no ``uniform8`` / ``far16``
+    rescoring, which flies 24 validation episodes per kept actor: the slow part)."""
     if not (run / VALIDATED_DIR).is_dir():
         raise SystemExit(f"{run}: no {VALIDATED_DIR}/ (train with train.keep_validated_actors=true)")
     own = {int(r["episode"]): float(r["score"]) for r in read_validation(run / "validation.csv")}
     episodes = sorted(own)
-    scores = {"run": own, **{name: _rescore(run, episodes, rule) for name, rule in RULES.items()}}
-    verdicts = {e: _verdict(_paper(run, validated_actor_path(run, e)), pid) for e in episodes}
+    rules = {} if os.environ.get("NO_RESCORE") == "1" else RULES
+    scores = {"run": own, **{name: _rescore(run, episodes, rule) for name, rule in rules.items()}}
     picks = {name: min(episodes, key=lambda e, s=s: (s[e], e)) for name, s in scores.items()}  # type: ignore[misc]
     picks["last"] = episodes[-1]
     for n in (int(h) for h in os.environ.get("HORIZONS", "").split()):
         early = [e for e in episodes if e <= n]
         picks[f"run@{n}"] = min(early, key=lambda e: (own[e], e))
         picks[f"last@{n}"] = early[-1]
+    verdicts = {e: _verdict(_paper(run, validated_actor_path(run, e)), pid) for e in episodes}
     picks["oracle"] = min(episodes, key=lambda e: sum(verdicts[e]["changes"].values()))
     return {"run": str(run), "scores": scores, "verdicts": verdicts,
             "picks": {k: {"episode": e, **verdicts[e]} for k, e in picks.items()}}
@@ -138,9 +141,11 @@ def plot(result: dict[str, Any], path: Path) -> None:
     runs = result["runs"]
     fig, axes = plt.subplots(1, len(runs), figsize=(3.2 * len(runs), 3.2), sharey=True, squeeze=False)
     for ax, r in zip(axes[0], runs):
-        episodes = sorted(int(e) for e in r["verdicts"])
         for name, style in (("run", "-"), ("uniform8", "--"), ("far16", ":")):
-            ax.plot(episodes, [r["scores"][name][e] for e in episodes], style, label=f"validation: {name}")
+            if name in r["scores"]:
+                eps = sorted(r["scores"][name])
+                ax.plot(eps, [r["scores"][name][e] for e in eps], style, label=f"validation: {name}")
+        episodes = sorted(r["verdicts"])
         paper = [1 + sum(r["verdicts"][e]["changes"].values()) / 3 for e in episodes]
         ax.plot(episodes, paper, "k.-", label="paper start: depth error / PID's")
         ax.axhline(1.0, color="grey", lw=0.8)
