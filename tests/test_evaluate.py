@@ -71,9 +71,14 @@ def test_evaluate_errors(tiny_run: Path, tmp_path: Path, capsys: pytest.CaptureF
     assert "unknown scenario 'task9'" in capsys.readouterr().err
 
 
-def test_demo_small(tmp_path: Path) -> None:
-    assert main(["demo", "--episodes", "3", "--imitation-episodes", "2", "--out", str(tmp_path), *TINY]) == 0
+@pytest.mark.parametrize("learner", ["residual-td3", "il-td3"])
+def test_demo_small(tmp_path: Path, learner: str) -> None:
+    assert main(["demo", "--learner", learner, "--episodes", "3", "--imitation-episodes", "2",
+                 "--out", str(tmp_path), *TINY]) == 0
     summary = json.loads((tmp_path / "demo.json").read_text())
+    assert summary["learner"] == learner and summary["episodes"] == 3
+    label = "Residual TD3" if learner == "residual-td3" else "IL-TD3"
     assert set(summary["results"]) == {"task1-normal", "task1-current"}
+    assert all(set(by_label) == {label, "PID"} for by_label in summary["results"].values())
     for name in ("training.png", "task1-normal.png", "task1-current.png", "comparison.md"):
         assert (tmp_path / name).exists(), name

@@ -255,7 +255,7 @@ def test_campaigns_find_each_learner_s_preset_in_the_registry() -> None:
     from uuvrl.experiments.campaign import configs_dir, preset_for
 
     assert preset_for("td3", "task2") == configs_dir() / "paper" / "task2-td3.yaml"
-    assert preset_for("residual-td3", "task1") == configs_dir() / "residual" / "task1-residual-td3.yaml"
+    assert preset_for("residual-td3", "task1") == configs_dir() / "residual" / "task1-residual-td3-abs.yaml"
     assert all(preset_for(a, t).is_file() for a in ("il-td3", "td3", "ddpg", "residual-td3")
                for t in ("task1", "task2"))
     specs = campaign_specs(CampaignSettings(seeds=1, tasks=("task1",), algorithms=("residual-td3",)))

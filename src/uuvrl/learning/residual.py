@@ -194,7 +194,7 @@ RESIDUAL_TD3_SPEC = registry.register(registry.LearnerSpec(
     summary="TD3 learning a correction within +/- algo.residual_scale on top of algo.residual_base "
             "(the paper's PID by default)",
     validate=check_settings, steps_before_updates=warmup_steps, cost_rank=1,
-    presets=("residual/task1-residual-td3.yaml", "residual/task2-residual-td3.yaml"),
+    presets=("residual/task1-residual-td3-abs.yaml", "residual/task2-residual-td3.yaml"),
     wrap_env=wrap_env, policy_fields=policy_fields,
 ))
 registry.register_seed_batch("residual-td3", seed_batch_factory(ResidualSeedBatch))
