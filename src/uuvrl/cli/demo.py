@@ -7,7 +7,12 @@ from __future__ import annotations
 
 import argparse
 import time
+from collections.abc import Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from uuvrl.learning.config import Config
 
 HELP = "quick learned controller vs PID comparison on task 1 (trains a few minutes; table and plots)"
 LEARNERS = ("residual-td3", "il-td3")
@@ -32,7 +37,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="any other training config override (see uuvrl train)")
 
 
-def _config(args: argparse.Namespace, episodes: int):  # type: ignore[no-untyped-def]
+def _config(args: argparse.Namespace, episodes: int) -> Config:
     """The demo's training config: the learner's task-1 preset (IL-TD3: the defaults with a
     short imitation phase), with the demo's episodes, seed and updates per step."""
     from uuvrl.cli import CLIError
@@ -51,7 +56,7 @@ def _config(args: argparse.Namespace, episodes: int):  # type: ignore[no-untyped
     return apply_overrides(cfg, [*common, *args.overrides])
 
 
-def _depth_mae(metrics: dict) -> float:  # type: ignore[type-arg]
+def _depth_mae(metrics: Mapping[str, Any]) -> float:
     return float(metrics["mean"]["channels"]["z"]["mae_window"])
 
 
