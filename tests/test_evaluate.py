@@ -82,3 +82,12 @@ def test_demo_small(tmp_path: Path, learner: str) -> None:
     assert all(set(by_label) == {label, "PID"} for by_label in summary["results"].values())
     for name in ("training.png", "task1-normal.png", "task1-current.png", "comparison.md"):
         assert (tmp_path / name).exists(), name
+
+
+def test_demo_refuses_bad_episode_counts(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["demo", "--episodes", "0", "--out", str(tmp_path)]) == 2
+    assert "--episodes must be at least 1, got 0" in capsys.readouterr().err
+    assert main(["demo", "--learner", "il-td3", "--episodes", "5", "--imitation-episodes", "5",
+                 "--out", str(tmp_path)]) == 2
+    assert "--imitation-episodes must be smaller than --episodes" in capsys.readouterr().err
+    assert not (tmp_path / "run").exists()  # refused before anything was trained or written
