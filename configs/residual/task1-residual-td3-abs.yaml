@@ -7,7 +7,8 @@
 # depth error on all three task-1 scenarios from the paper's start (-31..-77 %), 3 of 5 within
 # every bar of issue 17 (seeds 0 and 3 reach -49 % and -41 % of the PID under the current, the
 # bar is -50 %); held-out scores 0.24-0.49 of the PID's error, robustness suite IQM 0.61
-# [0.59, 0.62], every seed ahead (0.48-0.76).
+# [0.59, 0.62], every seed ahead (0.48-0.76). Seeds 5-7: 2 of 3 within every bar, seed 7 +20 %
+# of the PID under the fault.
 env:
   task: task1
   scenario: random
