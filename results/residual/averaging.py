@@ -1,0 +1,58 @@
+"""Does averaging a run's validated actors steady the paper-start result? (issue 17)
+
+Post hoc, on runs trained with ``train.keep_validated_actors``: for each seed, the weights of
+the K validated actors with the best validation scores (``top``) and of the last K (``last``)
+are averaged into one actor (same network, uniform weights), which is flown with the run's PID
+from the paper's start on the three task-1 scenarios, beside the run's own pick. No test data
+chooses anything: the averaged sets come from the validation scores or the episode order.
+
+Usage: averaging.py OUT.json K RUN/seed-N [RUN/seed-M ...]
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import torch
+from selection import _paper, _pid, _verdict  # results/residual/selection.py, beside this script
+
+from uuvrl.learning.export import load_actor, save_actor
+from uuvrl.learning.validation import read_validation, validated_actor_path
+
+
+def averaged(run: Path, episodes: list[int], dest: Path) -> Path:
+    """The mean of the given episodes' kept actors, saved as ``dest``."""
+    actors = [load_actor(validated_actor_path(run, e)) for e in episodes]
+    mean = actors[0]
+    with torch.no_grad():
+        for name, p in mean.named_parameters():
+            p.copy_(torch.stack([dict(a.named_parameters())[name] for a in actors]).mean(dim=0))
+    save_actor(mean, dest)
+    return dest
+
+
+def main(out: Path, k: int, runs: list[Path]) -> None:
+    pid = _pid()
+    rows: list[dict[str, Any]] = []
+    for run in runs:
+        own = {int(r["episode"]): float(r["score"]) for r in read_validation(run / "validation.csv")
+               if int(r["episode"]) > 0}
+        ranked = sorted(own, key=lambda e: (own[e], e))
+        sets = {"run's pick": ranked[:1], f"top{k}": ranked[:k], f"last{k}": sorted(own)[-k:]}
+        row: dict[str, Any] = {"run": str(run)}
+        with tempfile.TemporaryDirectory() as tmp:
+            for label, eps in sets.items():
+                v = _verdict(_paper(run, averaged(run, eps, Path(tmp) / f"{len(eps)}.safetensors")), pid)
+                row[label] = {"episodes": eps, **v}
+                print(f"{run} {label:10s} " + " / ".join(f"{c:+.0%}" for c in v["changes"].values())
+                      + f", attitude {v['attitude_rad']:.4f}, bars {v['meets_bars']}", flush=True)
+        rows.append(row)
+    out.write_text(json.dumps({"k": k, "pid_depth_mae_m": pid, "runs": rows}, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main(Path(sys.argv[1]), int(sys.argv[2]), [Path(p) for p in sys.argv[3:]])
