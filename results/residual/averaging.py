@@ -27,10 +27,9 @@ from uuvrl.learning.validation import read_validation, validated_actor_path
 def averaged(run: Path, episodes: list[int], dest: Path) -> Path:
     """The mean of the given episodes' kept actors, saved as ``dest``."""
     actors = [load_actor(validated_actor_path(run, e)) for e in episodes]
+    states = [a.state_dict() for a in actors]
     mean = actors[0]
-    with torch.no_grad():
-        for name, p in mean.named_parameters():
-            p.copy_(torch.stack([dict(a.named_parameters())[name] for a in actors]).mean(dim=0))
+    mean.load_state_dict({k: torch.stack([s[k] for s in states]).mean(dim=0) for k in states[0]})
     save_actor(mean, dest)
     return dest
 

@@ -52,19 +52,22 @@ RULES = {"uniform8": {"validation_episodes": 8, "validation_far_start_probabilit
          "far16": {"validation_episodes": 16, "validation_far_start_probability": 0.3}}
 
 
+def fly(loaded: Any) -> dict[str, Any]:
+    """A loaded controller flown on the three scenarios: depth MAE, worst attitude MAE."""
+    out = {}
+    for name in SCENARIOS:
+        ch = evaluate(loaded, load_scenario(name))[1]["mean"]["channels"]
+        out[name] = {"z": ch["z"]["mae_window"],
+                     "att": max(ch["phi"]["mae_window"], ch["theta"]["mae_window"])}
+    return out
+
+
 def _paper(run: Path, actor_file: Path) -> dict[str, Any]:
-    """The kept actor flown (with its PID) on the three scenarios: depth MAE, worst attitude MAE."""
+    """The kept actor flown (with its PID) on the three scenarios (:func:`fly`)."""
     with tempfile.TemporaryDirectory() as tmp:
         shutil.copy(run / "policy.json", Path(tmp) / "policy.json")
         shutil.copy(actor_file, Path(tmp) / "actor.safetensors")
-        loaded = load_controller(tmp)
-        out = {}
-        for name in SCENARIOS:
-            _, m = evaluate(loaded, load_scenario(name))
-            ch = m["mean"]["channels"]
-            out[name] = {"z": ch["z"]["mae_window"],
-                         "att": max(ch["phi"]["mae_window"], ch["theta"]["mae_window"])}
-    return out
+        return fly(load_controller(tmp))
 
 
 def _pid() -> dict[str, float]:

@@ -22,13 +22,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from selection import _pid, _verdict, fly  # results/residual/selection.py, beside this script
 
 from uuvrl.controllers.residual import ResidualController, residual_action
-from uuvrl.experiments.evaluation import evaluate, load_controller
-from uuvrl.experiments.scenarios import load_scenario
+from uuvrl.experiments.evaluation import load_controller
 from uuvrl.tasks.depth_attitude import DepthAttitudeTask
 
-SCENARIOS = ("task1-normal", "task1-current", "task1-fault")
 FAR = np.asarray(DepthAttitudeTask().far_tolerance)
 
 
@@ -51,17 +50,12 @@ class OffInTerminalCase:
 
 
 def _fly(loaded: Any, pid: dict[str, float]) -> dict[str, Any]:
-    changes, att = {}, 0.0
-    for name in SCENARIOS:
-        ch = evaluate(loaded, load_scenario(name))[1]["mean"]["channels"]
-        changes[name] = ch["z"]["mae_window"] / pid[name] - 1
-        att = max(att, ch["phi"]["mae_window"], ch["theta"]["mae_window"])
-    return {"changes": changes, "attitude_rad": att}
+    v = _verdict(fly(loaded), pid)
+    return {"changes": v["changes"], "attitude_rad": v["attitude_rad"]}
 
 
 def main(out: Path, runs: list[str]) -> None:
-    p = load_controller("pid")
-    pid = {n: evaluate(p, load_scenario(n))[1]["mean"]["channels"]["z"]["mae_window"] for n in SCENARIOS}
+    pid = _pid()
     rows = []
     for run in runs:
         loaded = load_controller(run)
