@@ -52,6 +52,21 @@ def test_campaign_settings_errors_name_the_option() -> None:
         campaign_specs(CampaignSettings(overrides=(("algo.tua", 1.0),)))
 
 
+def test_a_campaign_sets_one_reward_setting_of_the_task_and_keeps_the_presets_others() -> None:
+    """``--set env.task_params.thrust_unit=...`` reaches every run's task as it does in
+    ``uuvrl train`` (the reading of item 3 of issue 17 is a campaign setting)."""
+    specs = campaign_specs(CampaignSettings(seeds=1, tasks=("task1",), algorithms=("td3", "residual-td3"),
+                                            overrides=(("env.task_params.thrust_unit", "N"),)))
+    configs = {s.params[1][1]: s.config() for s in specs if s.kind == "train"}
+    assert {k: c.env.task_params["thrust_unit"] for k, c in configs.items()} == {
+        "td3": "N", "residual-td3": "N"}
+    assert configs["residual-td3"].env.task_params["tracking_error"] == "absolute"  # the preset's other entry stays
+    with pytest.raises(ValueError, match=r"config field 'algo\.tau\.x': algo\.tau is not a mapping key"):
+        campaign_specs(CampaignSettings(overrides=(("algo.tau.x", 1.0),)))
+    with pytest.raises(ValueError, match="thrust_unit"):  # the task checks the value, naming the setting
+        campaign_specs(CampaignSettings(tasks=("task1",), overrides=(("env.task_params.thrust_unit", "kgf"),)))
+
+
 def test_baselines_are_checked_by_the_registry_and_always_include_the_paper_pid() -> None:
     assert CampaignSettings(baselines=("lqr",)).baselines == ("pid", "lqr")  # the claims need the PID
     assert CampaignSettings(baselines=("mpc", "pid")).baselines == ("mpc", "pid")  # as given

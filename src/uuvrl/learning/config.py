@@ -571,15 +571,26 @@ def apply_overrides(cfg: Config, overrides: list[str] | tuple[str, ...]) -> Conf
             raise ValueError(
                 f"unknown config section {section!r} in {text!r}; valid sections: {', '.join(SECTIONS)}"
             )
-        name, _, item = name.partition(".")  # env.task_params.thrust_unit: one entry of a mapping
-        if item:
-            current = data[section].get(name)
-            if not isinstance(current, dict):
-                raise ValueError(f"override {text!r}: {section}.{name} is not a mapping key")
-            data[section][name] = {**current, item: value}
-            continue
-        data[section][name] = value
+        set_config_value(data, key, value, f"override {text!r}")
     return config_from_dict(data)
+
+
+def set_config_value(data: dict[str, Any], key: str, value: Any, where: str = "") -> None:
+    """Set the dotted ``section.key`` in a nested config dict (in place), or one entry of a
+    mapping key with ``section.key.entry`` (``env.task_params.thrust_unit``: the other entries
+    stay). ``data`` is :func:`config_to_dict`'s form; the value is validated later, by
+    :func:`config_from_dict`. A third part on a key that is no mapping raises ValueError
+    naming ``where`` (default: the key)."""
+    section, _, name = key.partition(".")
+    name, _, item = name.partition(".")
+    values = data.setdefault(section, {})
+    if not item:
+        values[name] = value
+        return
+    current = values.get(name)
+    if not isinstance(current, dict):
+        raise ValueError(f"{where or repr(key)}: {section}.{name} is not a mapping key")
+    values[name] = {**current, item: value}
 
 
 def load_config(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> Config:

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from uuvrl.io import check_path_name
-from uuvrl.learning.config import Config, config_from_dict, config_to_dict, load_config
+from uuvrl.learning.config import Config, config_from_dict, config_to_dict, load_config, set_config_value
 from uuvrl.tasks.ids import TASK_SPECS
 
 SCENARIO_TASK = {t.key: t.name for t in TASK_SPECS}
@@ -107,8 +107,9 @@ def as_spec(spec: RunSpec | Mapping[str, Any]) -> RunSpec:
 
 
 def set_values(data: dict[str, Any], values: Mapping[str, Any]) -> dict[str, Any]:
-    """A copy of a nested config dict with dotted ``section.key`` values set (validated later by
-    :func:`~uuvrl.learning.config.config_from_dict`)."""
+    """A copy of a nested config dict with dotted ``section.key`` values set, or single entries
+    of a mapping key as ``section.key.entry`` (``env.task_params.thrust_unit``; validated later
+    by :func:`~uuvrl.learning.config.config_from_dict`)."""
     out = {k: dict(v) if isinstance(v, dict) else v for k, v in data.items()}
     for key, value in values.items():
         section, dot, name = key.partition(".")
@@ -117,7 +118,10 @@ def set_values(data: dict[str, Any], values: Mapping[str, Any]) -> dict[str, Any
         out.setdefault(section, {})
         if not isinstance(out[section], dict):
             raise GridError(f"config field {key!r}: section {section!r} is not a mapping")
-        out[section][name] = value
+        try:
+            set_config_value(out, key, value, f"config field {key!r}")
+        except ValueError as err:
+            raise GridError(str(err)) from None
     return out
 
 
