@@ -9,6 +9,9 @@ same training, and also flown from the paper's start on the three task-1 scenari
   ``train.validation_far_start_probability``);
 - ``far16``: 16 validation episodes, 30 % of them far starts (the run's rule with twice the
   episodes: is the rest selection noise?);
+- ``faronly16`` (only when named in the environment's ``RULES``, e.g. ``RULES=faronly16``;
+  the default is ``uniform8 far16``): 16 validation episodes, every one a far start (the paper's
+  kind of start, weighed fully);
 - ``last``: the last validated actor;
 - ``run@N`` (for each N in the environment's ``HORIZONS``, e.g. ``HORIZONS=150``): the run's
   own rule over the actors of episodes <= N only, i.e. what a run of N episodes would have
@@ -49,7 +52,9 @@ from uuvrl.learning.validation import VALIDATED_DIR, Validator, read_validation,
 
 SCENARIOS = ("task1-normal", "task1-current", "task1-fault")
 RULES = {"uniform8": {"validation_episodes": 8, "validation_far_start_probability": 0.0},
-         "far16": {"validation_episodes": 16, "validation_far_start_probability": 0.3}}
+         "far16": {"validation_episodes": 16, "validation_far_start_probability": 0.3},
+         "faronly16": {"validation_episodes": 16, "validation_far_start_probability": 1.0}}
+DEFAULT_RULES = ("uniform8", "far16")
 
 
 def fly(loaded: Any) -> dict[str, Any]:
@@ -103,7 +108,11 @@ def study(run: Path, pid: dict[str, float]) -> dict[str, Any]:
         raise SystemExit(f"{run}: no {VALIDATED_DIR}/ (train with train.keep_validated_actors=true)")
     own = {int(r["episode"]): float(r["score"]) for r in read_validation(run / "validation.csv")}
     episodes = sorted(own)
-    rules = {} if os.environ.get("NO_RESCORE") == "1" else RULES
+    names = os.environ.get("RULES", " ".join(DEFAULT_RULES)).split()
+    unknown = sorted(set(names) - set(RULES))
+    if unknown:
+        raise SystemExit(f"RULES: unknown {unknown}; allowed: {sorted(RULES)}")
+    rules = {} if os.environ.get("NO_RESCORE") == "1" else {n: RULES[n] for n in names}
     scores = {"run": own, **{name: _rescore(run, episodes, rule) for name, rule in rules.items()}}
     picks = {name: min(episodes, key=lambda e, s=s: (s[e], e)) for name, s in scores.items()}  # type: ignore[misc]
     picks["last"] = episodes[-1]
@@ -144,7 +153,7 @@ def plot(result: dict[str, Any], path: Path) -> None:
     runs = result["runs"]
     fig, axes = plt.subplots(1, len(runs), figsize=(3.2 * len(runs), 3.2), sharey=True, squeeze=False)
     for ax, r in zip(axes[0], runs):
-        for name, style in (("run", "-"), ("uniform8", "--"), ("far16", ":")):
+        for name, style in (("run", "-"), ("uniform8", "--"), ("far16", ":"), ("faronly16", "-.")):
             if name in r["scores"]:
                 eps = sorted(r["scores"][name])
                 ax.plot(eps, [r["scores"][name][e] for e in eps], style, label=f"validation: {name}")
