@@ -103,7 +103,9 @@ def _verdict(paper: dict[str, Any], pid: dict[str, float]) -> dict[str, Any]:
 def study(run: Path, pid: dict[str, float]) -> dict[str, Any]:
     """One seed's kept actors: their scores under each rule, their paper-start verdicts, the picks.
     ``NO_RESCORE=1`` (environment): only the run's own scores (no ``uniform8`` / ``far16``
-    rescoring, which flies 24 validation episodes per kept actor: the slow part)."""
+    rescoring, which flies 24 validation episodes per kept actor: the slow part).
+    ``MIN_EPISODE=N``: rescore (and let the rescored rules pick among) only the actors of
+    episodes >= N, to save time where every run's own pick lies later."""
     if not (run / VALIDATED_DIR).is_dir():
         raise SystemExit(f"{run}: no {VALIDATED_DIR}/ (train with train.keep_validated_actors=true)")
     own = {int(r["episode"]): float(r["score"]) for r in read_validation(run / "validation.csv")}
@@ -113,8 +115,9 @@ def study(run: Path, pid: dict[str, float]) -> dict[str, Any]:
     if unknown:
         raise SystemExit(f"RULES: unknown {unknown}; allowed: {sorted(RULES)}")
     rules = {} if os.environ.get("NO_RESCORE") == "1" else {n: RULES[n] for n in names}
-    scores = {"run": own, **{name: _rescore(run, episodes, rule) for name, rule in rules.items()}}
-    picks = {name: min(episodes, key=lambda e, s=s: (s[e], e)) for name, s in scores.items()}  # type: ignore[misc]
+    late = [e for e in episodes if e >= int(os.environ.get("MIN_EPISODE", "0"))]
+    scores = {"run": own, **{name: _rescore(run, late, rule) for name, rule in rules.items()}}
+    picks = {name: min(s, key=lambda e, s=s: (s[e], e)) for name, s in scores.items()}  # type: ignore[misc]
     picks["last"] = episodes[-1]
     for n in (int(h) for h in os.environ.get("HORIZONS", "").split()):
         early = [e for e in episodes if e <= n]
@@ -131,9 +134,12 @@ def main(out: Path, runs: list[Path]) -> None:
     from concurrent.futures import ProcessPoolExecutor
 
     pid = _pid()
-    with ProcessPoolExecutor(max_workers=int(os.environ.get("JOBS", "1"))) as pool:
-        studies = list(pool.map(study, runs, [pid] * len(runs)))
+    studies: list[dict[str, Any]] = []
     result: dict[str, Any] = {"pid_depth_mae_m": pid, "runs": studies}
+    with ProcessPoolExecutor(max_workers=int(os.environ.get("JOBS", "1"))) as pool:
+        for r in pool.map(study, runs, [pid] * len(runs)):
+            studies.append(r)
+            out.write_text(json.dumps(result, indent=1) + "\n")  # each seed kept as it comes
     for r in studies:
         for k, p in r["picks"].items():
             print(f"{r['run']} {k:9s} episode {p['episode']:4d}: "
