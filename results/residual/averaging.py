@@ -18,10 +18,10 @@ from pathlib import Path
 from typing import Any
 
 import torch
-from selection import _paper, _pid, _verdict  # results/residual/selection.py, beside this script
+from selection import _paper, _pid, _verdict, actor_sets  # results/residual/selection.py, beside this script
 
 from uuvrl.learning.export import load_actor, save_actor
-from uuvrl.learning.validation import read_validation, validated_actor_path
+from uuvrl.learning.validation import validated_actor_path
 
 
 def averaged(run: Path, episodes: list[int], dest: Path) -> Path:
@@ -38,10 +38,7 @@ def main(out: Path, k: int, runs: list[Path]) -> None:
     pid = _pid()
     rows: list[dict[str, Any]] = []
     for run in runs:
-        own = {int(r["episode"]): float(r["score"]) for r in read_validation(run / "validation.csv")
-               if int(r["episode"]) > 0}
-        ranked = sorted(own, key=lambda e: (own[e], e))
-        sets = {"run's pick": ranked[:1], f"top{k}": ranked[:k], f"last{k}": sorted(own)[-k:]}
+        sets = actor_sets(run, [k])
         row: dict[str, Any] = {"run": str(run)}
         with tempfile.TemporaryDirectory() as tmp:
             for label, eps in sets.items():

@@ -21,12 +21,12 @@ from pathlib import Path
 from typing import Any
 
 import torch
-from selection import _pid, _verdict, fly  # results/residual/selection.py, beside this script
+from selection import _pid, _verdict, actor_sets, fly  # results/residual/selection.py, beside this script
 from torch import nn
 
 from uuvrl.experiments.evaluation import load_controller
 from uuvrl.learning.export import load_actor
-from uuvrl.learning.validation import read_validation, validated_actor_path
+from uuvrl.learning.validation import validated_actor_path
 
 
 class MeanActor(nn.Module):
@@ -56,13 +56,7 @@ def main(out: Path, ks: list[int], runs: list[Path]) -> None:
     pid = _pid()
     rows: list[dict[str, Any]] = []
     for run in runs:
-        own = {int(r["episode"]): float(r["score"]) for r in read_validation(run / "validation.csv")
-               if int(r["episode"]) > 0}
-        ranked = sorted(own, key=lambda e: (own[e], e))
-        sets: dict[str, list[int]] = {"run's pick": ranked[:1]}
-        for k in ks:
-            sets[f"top{k}"] = ranked[:k]
-            sets[f"last{k}"] = sorted(own)[-k:]
+        sets = actor_sets(run, ks)
         row: dict[str, Any] = {"run": str(run)}
         for label, eps in sets.items():
             v = _verdict(flown(run, eps), pid)

@@ -92,6 +92,20 @@ def _rescore(run: Path, episodes: list[int], rule: dict[str, Any]) -> dict[int, 
         return {int(r["episode"]): float(r["score"]) for r in read_validation(Path(tmp) / "validation.csv")}
 
 
+def actor_sets(run: Path, ks: list[int]) -> dict[str, list[int]]:
+    """The kept actors' episodes a post hoc combination draws on (averaging.py, ensemble.py):
+    the run's own pick (best validation score) and, for each K, the K best-scored (``topK``)
+    and the last K (``lastK``) trained actors (episode 0, the untrained actor, left out)."""
+    own = {int(r["episode"]): float(r["score"]) for r in read_validation(run / "validation.csv")
+           if int(r["episode"]) > 0}
+    ranked = sorted(own, key=lambda e: (own[e], e))
+    sets = {"run's pick": ranked[:1]}
+    for k in ks:
+        sets[f"top{k}"] = ranked[:k]
+        sets[f"last{k}"] = sorted(own)[-k:]
+    return sets
+
+
 def _verdict(paper: dict[str, Any], pid: dict[str, float]) -> dict[str, Any]:
     ch = {name: paper[name]["z"] / pid[name] - 1 for name in SCENARIOS}
     att = max(paper[name]["att"] for name in SCENARIOS)
