@@ -245,6 +245,11 @@ def test_quick_campaign_end_to_end_resumes_and_re_renders(tmp_path: Path, capsys
         f"task{t}_algorithm-{a}_seed-{k}" for t in (1, 2) for a in ("ddpg", "il-td3", "td3") for k in (0, 1))
     assert len(list(exp.rglob("handover.json"))) == 12 and len(list(exp.rglob("policy.json"))) == 12
     assert main(["report", str(out), "--export", str(out)]) == 2
+    # an export exports again (its series are already gzipped), to the same tables
+    again = tmp_path / "again"
+    assert main(["report", str(exp), "--export", str(again)]) == 0
+    assert json.loads((again / "tables.json").read_text()) == json.loads((exp / "tables.json").read_text())
+    assert len(list(again.rglob("timeseries.csv.gz"))) == 16 * 3
 
 
 def test_convergence_claim_names_the_episode_the_others_reach_il_td3s_start() -> None:

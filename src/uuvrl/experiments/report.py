@@ -566,11 +566,12 @@ def export_campaign(out_dir: str | Path, dest: str | Path, policies: Sequence[st
         for sdir in sorted(p for p in (rsrc / "eval").glob("*") if p.is_dir()):
             (rdst / "eval" / sdir.name).mkdir(parents=True, exist_ok=True)
             shutil.copy2(sdir / "metrics.json", rdst / "eval" / sdir.name / "metrics.json")
-            ts = sdir / "timeseries.csv"
+            ts, gz = sdir / "timeseries.csv", rdst / "eval" / sdir.name / "timeseries.csv.gz"
             if ts.exists():
-                with ts.open("rb") as fin, gzip.GzipFile(rdst / "eval" / sdir.name / "timeseries.csv.gz",
-                                                         "wb", compresslevel=9, mtime=0) as fout:
+                with ts.open("rb") as fin, gzip.GzipFile(gz, "wb", compresslevel=9, mtime=0) as fout:
                     shutil.copyfileobj(fin, fout)
+            elif (sdir / gz.name).exists():  # the source is itself an export
+                shutil.copy2(sdir / gz.name, gz)
     return render_campaign_report(dst)
 
 
