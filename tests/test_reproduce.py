@@ -60,11 +60,13 @@ def test_a_campaign_sets_one_reward_setting_of_the_task_and_keeps_the_presets_ot
     configs = {s.params[1][1]: s.config() for s in specs if s.kind == "train"}
     assert {k: c.env.task_params["thrust_unit"] for k, c in configs.items()} == {
         "td3": "N", "residual-td3": "N"}
-    assert configs["residual-td3"].env.task_params["tracking_error"] == "absolute"  # the preset's other entry stays
+    # the preset's other entry stays
+    assert configs["residual-td3"].env.task_params["tracking_error"] == "absolute"
     with pytest.raises(ValueError, match=r"config field 'algo\.tau\.x': algo\.tau is not a mapping key"):
         campaign_specs(CampaignSettings(overrides=(("algo.tau.x", 1.0),)))
     with pytest.raises(ValueError, match="thrust_unit"):  # the task checks the value, naming the setting
-        campaign_specs(CampaignSettings(tasks=("task1",), overrides=(("env.task_params.thrust_unit", "kgf"),)))
+        campaign_specs(CampaignSettings(tasks=("task1",),
+                                        overrides=(("env.task_params.thrust_unit", "kgf"),)))
 
 
 def test_baselines_are_checked_by_the_registry_and_always_include_the_paper_pid() -> None:

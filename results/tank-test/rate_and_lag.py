@@ -26,7 +26,8 @@ NOISE = [0.005, 0.003, 0.003, 0.02, 0.01, 0.01]
 CONTROLLERS = {"pid-tuned": "pid-tuned", "pid (newton)": "pid:reading=newton"}
 
 
-def errors(spec: str, dt: float, seeds: range, **options: object) -> tuple[list[float], list[float], list[float]]:
+def errors(spec: str, dt: float, seeds: range,
+           **options: object) -> tuple[list[float], list[float], list[float]]:
     env = gym.make("uuvrl/BlueROV2DepthAttitude-v0", scenario="random", early_termination=False, dt=dt,
                    max_steps=round(60 / dt), **options)
     ctrl = controller_for_env(spec, env.unwrapped)
@@ -47,7 +48,8 @@ def main() -> None:
         for dt in (0.1, 0.05):
             for lag in (0.0, 0.03, 0.1):
                 _, total, _ = errors(spec, dt, range(4), thruster_lag_s=lag)
-                print(f"  {name:13s} {1 / dt:4.0f} Hz lag {lag * 1000:3.0f} ms: {np.round(total, 3).tolist()}")
+                print(f"  {name:13s} {1 / dt:4.0f} Hz lag {lag * 1000:3.0f} ms: "
+                      f"{np.round(total, 3).tolist()}")
     print("Table 2: the presets' sim-to-real draws; max(mean |roll|, mean |pitch|) (rad), depth (m)")
     for name, spec in CONTROLLERS.items():
         for dt in (0.1, 0.05):

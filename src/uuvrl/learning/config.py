@@ -566,7 +566,7 @@ def apply_overrides(cfg: Config, overrides: list[str] | tuple[str, ...]) -> Conf
     for text in overrides:
         key, value = parse_override(text)
         key = LEGACY_KEYS.get(key, key)
-        section, _, name = key.partition(".")
+        section = key.partition(".")[0]
         if section not in SECTIONS:
             raise ValueError(
                 f"unknown config section {section!r} in {text!r}; valid sections: {', '.join(SECTIONS)}"
