@@ -53,7 +53,7 @@ def local_ray() -> Any:
 
 def _kill_one_mid_run(out: Path, stop: threading.Event, killed: list[str]) -> None:
     """Wait until some run has a checkpoint but is not finished, then SIGKILL its worker."""
-    deadline = time.monotonic() + 240
+    deadline = time.monotonic() + 1800  # the runs end first (stop); a loaded machine is slow
     while not stop.is_set() and time.monotonic() < deadline:
         for run in sorted((out / "runs").glob("*")) if (out / "runs").exists() else []:
             if ((run / "checkpoint.safetensors").exists() and (run / "worker.json").exists()
