@@ -3,15 +3,15 @@
 # (5 seeds of IL-TD3, TD3 and DDPG on task 1 and task 2 at the configs/paper presets, one critic
 # update per env step) with F normalised to [-1, 1] in eq. 27/30, evaluated with the paper's PID
 # (the claims compare the learners with the PID only). Resumable: run it again after an
-# interruption. results/readings/README.md compares the two readings.
+# interruption. Then results/readings/compare.md compares the two readings.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 UUVRL="${UUVRL:-.venv/bin/uuvrl}"
 OUT="${OUT:-runs/reproduce-normalised}"
-# A part of the campaign committed earlier (finished runs only, as exported) seeds OUT: its runs
-# are skipped and only the rest train, so the campaign carries on across machines.
-if [ -d results/paper-normalised/runs ] && [ ! -d "$OUT/runs" ]; then
-    mkdir -p "$OUT" && cp -r results/paper-normalised/runs "$OUT/"
+# The runs committed here (finished ones only, as exported) join OUT without overwriting what it
+# holds: they are skipped and only the rest train, so the campaign carries on across machines.
+if [ -d results/paper-normalised/runs ]; then
+    mkdir -p "$OUT/runs" && cp -rn results/paper-normalised/runs/. "$OUT/runs/"
 fi
 start=$(date +%s)
 "$UUVRL" reproduce --set algo.updates_per_step=1 --set env.task_params.thrust_unit=normalised \
