@@ -3,8 +3,10 @@
 Reads two exported campaigns (``uuvrl report OUT --export DEST``) that differ only in the
 task's ``thrust_unit`` and writes, as markdown, (1) every claim of the paper with each
 campaign's measurement and verdict, and a score per campaign (reproduced 1, partly 1/2, not
-0), and (2) the depth error 10-60 s and the thruster usage of each controller on each paper
-scenario, the interquartile mean over seeds with every seed's value.
+0), (2) the depth error 10-60 s and the thruster usage of each controller on each paper
+scenario, the interquartile mean over seeds with every seed's value, and (3) per campaign, the
+(learner, scenario) cells where its depth error IQM is the lower one and its (run, scenario)
+depth errors above 0.5 m (the report's divergence flag).
 
 Usage: compare.py LABEL_A DIR_A LABEL_B DIR_B [OUT.md]
 """
@@ -19,6 +21,7 @@ from pathlib import Path
 from scipy import stats
 
 POINTS = {"reproduced": 1.0, "partly": 0.5, "not": 0.0}
+DIVERGED_M = 0.5  # the report's flag for a diverged (run, scenario)
 
 
 def claims(folder: Path) -> list[dict[str, str]]:
@@ -62,6 +65,19 @@ def render(label_a: str, a: Path, label_b: str, b: Path) -> str:
             cells = [f"{iqm(e[key]):.{digits}f} ({', '.join(f'{v:.{min(digits, 2)}f}' for v in e[key])})"
                      if key in e else "-" for e in (ea, eb)]
             lines.append(f"| {key[0]} | {key[1]} | {cells[0]} | {cells[1]} |")
+    ea, eb = per_run(a, "z.mae_window"), per_run(b, "z.mae_window")
+    cells = [k for k in sorted(set(ea) & set(eb)) if k[0] != "PID"]
+    lower_a = sum(iqm(ea[k]) < iqm(eb[k]) for k in cells)
+    lines += ["", "| learners' depth error 10-60 s | " + f"{label_a} | {label_b} |", "|---|---|---|",
+              f"| (learner, scenario) cells with the lower IQM | {lower_a} of {len(cells)} "
+              f"| {len(cells) - lower_a} of {len(cells)} |"]
+    for label in dict.fromkeys(k[0] for k in cells):
+        for task in dict.fromkeys(k[1].split("-")[0] for k in cells):
+            mine = [k for k in cells if k[0] == label and k[1].startswith(task + "-")]
+            over = [sum(v > DIVERGED_M for k in mine for v in e[k]) for e in (ea, eb)]
+            n = sum(len(ea[k]) for k in mine)
+            lines.append(f"| {label} {task}: runs x scenarios above {DIVERGED_M} m | {over[0]} of {n} "
+                         f"| {over[1]} of {sum(len(eb[k]) for k in mine)} |")
     return "\n".join(lines) + "\n"
 
 
