@@ -4,7 +4,7 @@ task1-current, and whether it meets the demo's bar (issue 17: at most the PID's 
 task1-normal and less under task1-current). Prints markdown, with a count per label.
 
 Usage: python results/demo/table.py LABEL=DEMO_OUT [LABEL=DEMO_OUT ...]
-(DEMO_OUT is a `uuvrl demo --out` folder: it holds seed-N/demo.json.)
+(DEMO_OUT is a `uuvrl demo --out` folder, holding demo.json, or a folder of them, seed-N/.)
 """
 
 from __future__ import annotations
@@ -15,20 +15,21 @@ import sys
 from pathlib import Path
 
 
-def exported_episode(seed_dir: Path) -> str:
+def exported_episode(demo_dir: Path) -> str:
     """The episode of the best validated actor (validation.csv's ``best`` row), or '?'."""
-    path = seed_dir / "validation.csv"
-    if not path.exists():
+    paths = [p for p in (demo_dir / "validation.csv", demo_dir / "run" / "validation.csv") if p.exists()]
+    if not paths:
         return "?"
+    path = paths[0]
     with path.open(newline="") as f:
         best = [row["episode"] for row in csv.DictReader(f) if row.get("best") == "1"]
     return best[-1] if best else "?"
 
 
 def rows(label: str, out: Path) -> list[dict[str, object]]:
-    found = sorted(out.glob("seed-*/demo.json"))
+    found = sorted(out.glob("demo.json")) or sorted(out.glob("seed-*/demo.json"))
     if not found:
-        raise SystemExit(f"{out}: no seed-*/demo.json (is it a `uuvrl demo --out` folder?)")
+        raise SystemExit(f"{out}: no demo.json nor seed-*/demo.json (is it a `uuvrl demo --out` folder?)")
     result = []
     for path in found:
         demo = json.loads(path.read_text())
