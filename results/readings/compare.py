@@ -6,7 +6,7 @@ campaign's measurement and verdict, and a score per campaign (reproduced 1, part
 0), (2) the depth error 10-60 s and the thruster usage of each controller on each paper
 scenario, the interquartile mean over seeds with every seed's value, and (3) per campaign, the
 (learner, scenario) cells where its depth error IQM is the lower one and its (run, scenario)
-depth errors above 0.5 m (the report's divergence flag).
+depth errors above 0.5 m (the report's divergence flag), and the ratio of the learners' thrust.
 
 Usage: compare.py LABEL_A DIR_A LABEL_B DIR_B [OUT.md]
 """
@@ -18,6 +18,7 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
 from scipy import stats
 
 POINTS = {"reproduced": 1.0, "partly": 0.5, "not": 0.0}
@@ -78,6 +79,11 @@ def render(label_a: str, a: Path, label_b: str, b: Path) -> str:
             n = sum(len(ea[k]) for k in mine)
             lines.append(f"| {label} {task}: runs x scenarios above {DIVERGED_M} m | {over[0]} of {n} "
                          f"| {over[1]} of {sum(len(eb[k]) for k in mine)} |")
+    ta, tb = per_run(a, "thruster_usage_n"), per_run(b, "thruster_usage_n")
+    ratios = sorted(iqm(tb[k]) / iqm(ta[k]) for k in cells if k in ta and k in tb)
+    if ratios:
+        lines.append(f"| learners' thrust IQM, {label_b} / {label_a} over the cells: min, median, max "
+                     f"| | {ratios[0]:.2f}, {float(np.median(ratios)):.2f}, {ratios[-1]:.2f} |")
     return "\n".join(lines) + "\n"
 
 
