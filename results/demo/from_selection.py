@@ -18,6 +18,12 @@ import sys
 from pathlib import Path
 
 
+def meets_demo_bar(normal: float, current: float) -> bool:
+    """The demo's bar from depth error changes against the PID (any unit, negative is better):
+    at most the PID's error on task1-normal and less under task1-current."""
+    return normal <= 0 and current < 0
+
+
 def picks(path: Path, horizon: int) -> list[tuple[str, int, float, float]]:
     """(seed folder, picked episode, normal change %, current change %) of each run in ``path``."""
     out = []
@@ -41,7 +47,7 @@ def main(argv: list[str]) -> None:
     print("|---|---|---|")
     for name in argv[1:]:
         rows = picks(Path(name), horizon)
-        met = sum(n <= 0 and c < 0 for _, _, n, c in rows)
+        met = sum(meets_demo_bar(n, c) for _, _, n, c in rows)
         cells = ", ".join(f"{s} ep {e}: {n:+.0f} / {c:+.0f}" for s, e, n, c in rows)
         print(f"| {Path(name).name} | {cells} | {met} of {len(rows)} |")
 

@@ -14,13 +14,15 @@ import json
 import sys
 from pathlib import Path
 
+from from_selection import meets_demo_bar  # results/demo/from_selection.py, beside this script
+
 
 def exported_episode(demo_dir: Path) -> str:
     """The episode of the best validated actor (validation.csv's ``best`` row), or '?'."""
-    paths = [p for p in (demo_dir / "validation.csv", demo_dir / "run" / "validation.csv") if p.exists()]
-    if not paths:
+    path = next((p for p in (demo_dir / "validation.csv", demo_dir / "run" / "validation.csv")
+                 if p.exists()), None)
+    if path is None:
         return "?"
-    path = paths[0]
     with path.open(newline="") as f:
         best = [row["episode"] for row in csv.DictReader(f) if row.get("best") == "1"]
     return best[-1] if best else "?"
@@ -37,7 +39,7 @@ def rows(label: str, out: Path) -> list[dict[str, object]]:
         normal, current = change["task1-normal"], change["task1-current"]
         result.append({"label": label, "seed": demo["seed"], "train_s": demo["train_wall_s"],
                        "episode": exported_episode(path.parent), "normal": normal,
-                       "current": current, "bar": normal <= 0.0 and current < 0.0})
+                       "current": current, "bar": meets_demo_bar(normal, current)})
     return result
 
 

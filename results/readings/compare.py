@@ -57,16 +57,18 @@ def render(label_a: str, a: Path, label_b: str, b: Path) -> str:
     score_b = sum(POINTS[c["verdict"]] for c in cb)
     lines.append(f"| **score** (reproduced 1, partly 1/2) | | **{score_a:g} of {len(ca)}** "
                  f"| **{score_b:g} of {len(cb)}** |")
+    series = {column: (per_run(a, column), per_run(b, column))
+              for column in ("z.mae_window", "thruster_usage_n")}
     for column, title, unit, digits in (("z.mae_window", "Depth error 10-60 s", "m", 3),
                                         ("thruster_usage_n", "Thruster usage (mean sum |F|)", "N", 1)):
-        ea, eb = per_run(a, column), per_run(b, column)
+        ea, eb = series[column]
         lines += ["", f"{title} [{unit}]: IQM over seeds (every seed).", "",
                   f"| controller | scenario | {label_a} | {label_b} |", "|---|---|---|---|"]
         for key in sorted(set(ea) | set(eb), key=lambda k: (k[1], k[0])):
             cells = [f"{iqm(e[key]):.{digits}f} ({', '.join(f'{v:.{min(digits, 2)}f}' for v in e[key])})"
                      if key in e else "-" for e in (ea, eb)]
             lines.append(f"| {key[0]} | {key[1]} | {cells[0]} | {cells[1]} |")
-    ea, eb = per_run(a, "z.mae_window"), per_run(b, "z.mae_window")
+    ea, eb = series["z.mae_window"]
     cells = [k for k in sorted(set(ea) & set(eb)) if k[0] != "PID"]
     lower_a = sum(iqm(ea[k]) < iqm(eb[k]) for k in cells)
     lines += ["", "| learners' depth error 10-60 s | " + f"{label_a} | {label_b} |", "|---|---|---|",
@@ -79,7 +81,7 @@ def render(label_a: str, a: Path, label_b: str, b: Path) -> str:
             n = sum(len(ea[k]) for k in mine)
             lines.append(f"| {label} {task}: runs x scenarios above {DIVERGED_M} m | {over[0]} of {n} "
                          f"| {over[1]} of {sum(len(eb[k]) for k in mine)} |")
-    ta, tb = per_run(a, "thruster_usage_n"), per_run(b, "thruster_usage_n")
+    ta, tb = series["thruster_usage_n"]
     ratios = sorted(iqm(tb[k]) / iqm(ta[k]) for k in cells if k in ta and k in tb)
     if ratios:
         lines.append(f"| learners' thrust IQM, {label_b} / {label_a} over the cells: min, median, max "
