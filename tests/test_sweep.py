@@ -355,6 +355,38 @@ def test_a_seed_batch_equals_its_single_runs_and_is_skipped_when_done(tmp_path: 
         batched[1]["scenarios"]["task1-normal"]["return"], rel=1e-6)
 
 
+def test_an_interrupted_seed_batch_resumes_from_its_checkpoint(tmp_path: Path,
+                                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    """Killed after episode 3 (checkpoint at 2), the batch's next run goes on from episode 2 and
+    files the same runs as a batch never interrupted."""
+    from uuvrl.learning.trainer import Trainer
+
+    task2 = str(ROOT / "configs/paper/task2-td3.yaml")
+    grid = {"base": task2, "set": {**TINY, "train.episodes": 4}, "seeds": [0, 1],
+            "scenarios": ["task2-normal"]}
+    specs = _batched(expand_grid(grid))
+    straight = run_seed_batch(specs, tmp_path / "straight")
+    record = Trainer._record
+
+    def killed(self, end, bar):  # type: ignore[no-untyped-def]
+        row = record(self, end, bar)
+        if row is not None and end.lane == 0 and row.episode == 3:
+            raise KeyboardInterrupt
+        return row
+
+    monkeypatch.setattr(Trainer, "_record", killed)
+    with pytest.raises(KeyboardInterrupt):
+        run_seed_batch(specs, tmp_path / "broken")
+    monkeypatch.setattr(Trainer, "_record", record)
+    assert not (tmp_path / "broken" / "runs").exists()
+    resumed = run_seed_batch(specs, tmp_path / "broken")
+    for a, b in zip(straight, resumed):
+        assert b["status"] == "ok" and b["seed_batch"]["resumed_from_episodes"] == [2, 2]
+        assert straight[0]["seed_batch"]["resumed_from_episodes"] is None
+        assert b["train"]["final_reward"] == a["train"]["final_reward"]
+        assert b["scenarios"]["task2-normal"]["return"] == a["scenarios"]["task2-normal"]["return"]
+
+
 def test_a_seed_batch_of_different_configs_names_the_run(tmp_path: Path) -> None:
     a = expand_grid({"base": TD3, "set": {**TINY, "train.episodes": 2}, "seeds": [0]})[0]
     b = expand_grid({"base": TD3, "set": {**TINY, "train.episodes": 2, "algo.tau": 0.5}, "seeds": [1]})[0]

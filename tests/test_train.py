@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import glob
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -154,6 +155,89 @@ def test_resume_equals_straight_run(tmp_path: Path, monkeypatch: pytest.MonkeyPa
     other = tmp_path / "other"
     Trainer(small_config("train.episodes=2", "train.seed=1"), other).run()
     assert numbers(read_csv(other)) != numbers(rows_a[:2])
+
+
+class _KilledAfter(Trainer):
+    """A trainer killed (KeyboardInterrupt) once seed ``train.seed`` has recorded ``kill_at``
+    episodes: the rows after the last checkpoint are on disk, its actor is not."""
+
+    kill_at = 3
+
+    def _record(self, end, bar):  # type: ignore[no-untyped-def]
+        row = super()._record(end, bar)
+        if row is not None and end.lane == 0 and row.episode == self.kill_at:
+            raise KeyboardInterrupt
+        return row
+
+
+@pytest.mark.parametrize(("preset", "lanes"), [
+    ("paper/task2-il-td3.yaml", "speed.fast_update=true"),  # the stacked batch
+    ("residual/task2-residual-td3.yaml", "speed.fast_update=true"),
+    ("paper/task2-td3.yaml", "speed.fast_update=false"),  # one learner per seed (LearnerLanes)
+])
+def test_a_seed_batch_resumed_from_its_checkpoint_equals_a_straight_one(tmp_path: Path, preset: str,
+                                                                         lanes: str) -> None:
+    """Two seeds stacked, 20-step episodes (every seed between episodes at each checkpoint),
+    killed after episode 3 with a checkpoint at 2: resumed, every seed's progress, validation,
+    best and exported actor equal the uninterrupted batch's. (Task 2: its validation scores the
+    whole episode, so 20 steps give scores.)"""
+    def config(*extra: str) -> Config:
+        return apply_overrides(load_config(ROOT / "configs" / preset), [
+            *SMALL, "train.episodes=5", "train.validate_every=2", "train.validation_episodes=2", *extra])
+
+    cfg = config("train.n_seeds=2", lanes)
+    straight, broken = tmp_path / "straight", tmp_path / "broken"
+    Trainer(cfg, straight).run()
+    with pytest.raises(KeyboardInterrupt):
+        _KilledAfter(cfg, broken).run()
+    assert (broken / "checkpoint.safetensors").exists()
+    assert [r["episode"] for r in read_csv(broken / "seed-0")] == ["1", "2", "3"]
+    # a best actor saved after the checkpoint is rolled back to the checkpoint's
+    shutil.copy(broken / "seed-1/best/actor.safetensors", broken / "seed-0/best/actor.safetensors")
+    resumed = Trainer(cfg, broken, resume=True)
+    assert [lane.episodes for lane in resumed.lanes_state] == [2, 2]
+    resumed.run()
+    for seed in ("seed-0", "seed-1"):
+        a, b = straight / seed, broken / seed
+        assert len(read_csv(a)) == 5
+        assert numbers(read_csv(a)) == numbers(read_csv(b))
+        assert (a / "validation.csv").read_text() == (b / "validation.csv").read_text()
+        assert "1" in [r["best"] for r in csv.DictReader((a / "validation.csv").open())]
+        for name in ("actor.safetensors", "best/actor.safetensors", "last/actor.safetensors"):
+            pa, pb = load_actor(a / name), load_actor(b / name)
+            assert all(torch.equal(x, y) for x, y in zip(pa.parameters(), pb.parameters())), name
+    # the checkpoint is the batch's: another seed count is refused, naming the mismatch
+    with pytest.raises(CheckpointError, match=r"different config: train\.n_seeds"):
+        Trainer(config("train.n_seeds=3", lanes), broken, resume=True)
+    # a finished batch trains on from its end, as a single-seed run does
+    Trainer(config("train.n_seeds=2", lanes, "train.episodes=6"), straight, resume=True).run()
+    assert [r["episode"] for r in read_csv(straight / "seed-1")] == ["1", "2", "3", "4", "5", "6"]
+
+
+def test_a_seed_batch_resumed_mid_episode_replays_that_episode(tmp_path: Path) -> None:
+    """A runaway bound that ends seed 0's second episode after one step: at the checkpoint (the
+    slowest seed's episode 2) seed 0 is inside episode 3. Resumed, seed 0 plays episode 3 again
+    from its start, every seed ends with all its episodes, and the rows up to the checkpoint
+    are the straight run's."""
+    cfg = apply_overrides(load_config(ROOT / "configs/residual/task1-residual-td3-abs.yaml"), [
+        *SMALL, "train.episodes=6", "train.n_seeds=2", "env.runaway=[3.0, 1.4]"])
+    straight, broken = tmp_path / "straight", tmp_path / "broken"
+    Trainer(cfg, straight).run()
+    assert [r["env_steps"] for r in read_csv(straight / "seed-0")][:3] == ["20", "21", "41"]
+    killer = _KilledAfter(cfg, broken)
+    killer.kill_at = 4
+    with pytest.raises(KeyboardInterrupt):
+        killer.run()
+    resumed = Trainer(cfg, broken, resume=True)
+    assert [lane.episodes for lane in resumed.lanes_state] == [2, 2]
+    assert [len(resumed.lanes.replay(s)) for s in (0, 1)] == [40, 40]  # seed 0's partial episode kept
+    resumed.run()
+    for seed in ("seed-0", "seed-1"):
+        a, b = read_csv(straight / seed), read_csv(broken / seed)
+        assert [r["episode"] for r in b] == ["1", "2", "3", "4", "5", "6"]
+        assert numbers(a[:2]) == numbers(b[:2])
+        assert (broken / seed / "actor.onnx").exists()
+    assert int(read_csv(broken / "seed-1")[-1]["env_steps"]) == 120
 
 
 def test_td3_and_ddpg_runs_warm_up_then_learn(tmp_path: Path) -> None:

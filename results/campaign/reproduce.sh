@@ -5,9 +5,9 @@
 # and task2-residual-td3.yaml, which already make one update per step), both tasks, at the
 # reading docs/envs.md chose (F in newtons, the task default; the residual task-1 preset keeps its
 # own reward settings), evaluated with the paper's PID. Every run's actor is exported.
-# Resumable across machines: the finished runs committed here join OUT and are skipped; a seed
-# batch that was interrupted trains again from its start (--no-batch-seeds makes checkpointed
-# single-seed runs instead, about 2x slower in all). Then the report is exported here.
+# Resumable: the finished runs committed here join OUT and are skipped (across machines); a seed
+# batch that was interrupted goes on from its last checkpoint in OUT/batches (same machine, or
+# OUT copied along). Then the report is exported here.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 UUVRL="${UUVRL:-.venv/bin/uuvrl}"

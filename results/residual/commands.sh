@@ -8,6 +8,7 @@
 # Another preset: PRESET=configs/paper/task1-il-td3.yaml SEQUENTIAL=1 NAME=... (one run per seed).
 # Evaluate and summarise a trained $OUT/$NAME again, without training: EVAL_ONLY=1 NAME=...
 # Other seeds: FIRST_SEED=5 SEEDS=5 trains seeds 5-9 (folders seed-5 ... seed-9).
+# Interrupted, the same command resumes the batch from its last checkpoint in $OUT/$NAME.
 set -euo pipefail
 TASK=${1:-task1}
 shift || true
@@ -25,6 +26,8 @@ elif [ -n "${SEQUENTIAL:-}" ]; then  # learners without a stacked seed batch (td
     nice -n 5 python -m uuvrl train "$PRESET" --set train.seed="$s" --set train.progress_bar=false \
         "$@" --out "$OUT/$NAME/seed-$s"
   done
+elif [ -f "$OUT/$NAME/checkpoint.safetensors" ]; then  # an interrupted batch goes on (its config.yaml)
+  nice -n 5 python -m uuvrl train --resume --out "$OUT/$NAME"
 else
   nice -n 5 python -m uuvrl train "$PRESET" \
       --set train.n_seeds="$SEEDS" --set train.seed="$FIRST_SEED" --set train.progress_bar=false "$@" --out "$OUT/$NAME"

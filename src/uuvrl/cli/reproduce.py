@@ -36,8 +36,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="any training config override for every run (see uuvrl train)")
     p.add_argument("--no-batch-seeds", dest="batch_seeds", action="store_false",
-                   help="one process per seed, checkpointed (default: each algorithm's seeds train "
-                        "as one batch, about 2x faster, restarted whole if interrupted)")
+                   help="one process per seed (default: each algorithm's seeds train as one "
+                        "batch, about 2x faster; both checkpoint and resume)")
     p.add_argument("--workers", type=int, default=None, help="parallel runs (default: the cores)")
     p.add_argument("--backend", choices=["local", "ray"], default="local", help="local (default) or ray")
     p.add_argument("--address", default=None, help="Ray cluster address (with --backend ray)")

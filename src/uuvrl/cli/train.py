@@ -110,7 +110,11 @@ def run(args: argparse.Namespace) -> int:
     except CheckpointError as err:
         raise CLIError(str(err)) from None
     if args.resume:
-        print(f"resuming {out} at episode {trainer.episode} of {cfg.train.episodes}")
+        at = [lane.episodes for lane in trainer.lanes_state]
+        first = cfg.train.seed
+        where = (f"episode {at[0]}" if len(at) == 1
+                 else f"episodes {at} (seeds {first}-{first + len(at) - 1})")
+        print(f"resuming {out} at {where} of {cfg.train.episodes}")
     records = trainer.run()
     last = records[-1] if records else None
     summary = f"episode {last.episode}, return {last.episode_return:.1f}" if last else "nothing to do"

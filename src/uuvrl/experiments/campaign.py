@@ -8,8 +8,8 @@ fault), and one evaluation run per (baseline, task) on the same scenarios (``set
 the paper's PID always among them: :mod:`uuvrl.experiments.campaign_file`). With ``batch_seeds``
 (the default) each (task, algorithm)'s seeds train together as one seed batch in one process.
 :func:`run_campaign` runs them with :func:`uuvrl.experiments.sweep.run_sweep` (so finished runs
-are skipped and interrupted ones resume: single runs from their checkpoints, seed batches from the
-start) and renders the report (:mod:`uuvrl.experiments.report`). ``quick`` shrinks everything
+are skipped and interrupted ones resume from their checkpoints, single runs and seed batches
+alike) and renders the report (:mod:`uuvrl.experiments.report`). ``quick`` shrinks everything
 (40-step episodes, 12 episodes, 32-unit networks) so that the whole pipeline runs in a minute or
 two: its numbers test the machinery, not the paper.
 """

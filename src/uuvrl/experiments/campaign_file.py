@@ -97,9 +97,9 @@ class CampaignSettings:
     """Further dotted config overrides for every training run."""
     batch_seeds: bool = True
     """Train each (task, algorithm)'s seeds together as one seed batch (``train.n_seeds``) in one
-    process (on every backend): about twice the seed-steps per second of one run per seed, but a
-    batch keeps no checkpoints (an interrupted batch starts again). Each seed keeps its own run
-    folder and result either way."""
+    process (on every backend): about twice the seed-steps per second of one run per seed. An
+    interrupted batch resumes from its last checkpoint (the episodes then in progress are played
+    again, :mod:`uuvrl.learning.trainer`). Each seed keeps its own run folder and result either way."""
 
     def __post_init__(self) -> None:
         if self.seeds < 1:

@@ -1,8 +1,10 @@
 """Training checkpoints: one safetensors file, tensors in the body, JSON in its metadata.
 
-A checkpoint holds everything a run needs to continue bit-for-bit: networks and targets,
-optimiser states, the replay buffer, every random stream (python, numpy, torch, the agent's and
-the buffer's generators) and the counters. There is no pickle anywhere: tensors are stored by
+A single-seed checkpoint holds everything a run needs to continue bit-for-bit: networks and
+targets, optimiser states, the replay buffer, every random stream (python, numpy, torch, the
+agent's and the buffer's generators) and the counters. A seed batch's checkpoint holds the same
+for every seed (the lanes' ``state``) and each seed's episode counters
+(:meth:`uuvrl.learning.trainer.Trainer.save_checkpoint`). There is no pickle anywhere: tensors are stored by
 safetensors and the rest is JSON in the file's ``__metadata__`` under ``"uuvrl"``. The file is
 written to a temporary name and moved into place with ``os.replace``, so a crash leaves the
 previous checkpoint whole. The file's metadata also holds a SHA-256 of its whole content
@@ -72,58 +74,78 @@ def _load_optimizer(name: str, opt: torch.optim.Optimizer, tensors: dict[str, to
     opt.load_state_dict({"state": state, "param_groups": groups})
 
 
-def capture(
-    agent: Agent, replay: ReplayBuffer, extra: dict[str, Any]
-) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
-    """(tensors, JSON record) of the agent, buffer, global RNGs and ``extra`` counters."""
+def agent_parts(agent: Agent, replay: ReplayBuffer, prefix: str = ""
+                ) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
+    """(tensors, JSON record) of one learner and its buffer: networks, optimiser states,
+    generators, the buffer's rows and counters. ``prefix`` goes in front of every tensor name
+    (one prefix per seed when a checkpoint holds several)."""
     tensors: dict[str, torch.Tensor] = {}
     for name, module in agent.modules().items():
         for k, v in module.state_dict().items():
-            tensors[f"module.{name}.{k}"] = v.detach().clone().contiguous()
+            tensors[f"{prefix}module.{name}.{k}"] = v.detach().clone().contiguous()
     optim_meta = {}
     for name, opt in agent.optimizers().items():
         t, m = _optimizer_parts(name, opt)
-        tensors.update(t)
+        tensors.update({prefix + k: v for k, v in t.items()})
         optim_meta[name] = m
     for name, gen in agent.generators().items():
-        tensors[f"generator.{name}"] = gen.get_state()
-    tensors.update(replay.tensors())
-    tensors["rng.torch"] = torch.get_rng_state()
+        tensors[f"{prefix}generator.{name}"] = gen.get_state()
+    tensors.update({prefix + k: v for k, v in replay.tensors().items()})
+    return tensors, {"agent": agent.counters(), "optimizers": optim_meta, "replay": replay.counters()}
+
+
+def load_agent_parts(agent: Agent, replay: ReplayBuffer, tensors: Mapping[str, torch.Tensor],
+                     meta: Mapping[str, Any], prefix: str = "") -> None:
+    """Put what :func:`agent_parts` recorded (under ``prefix``) back into ``agent`` and ``replay``."""
+    own = {k[len(prefix):]: v for k, v in tensors.items() if k.startswith(prefix)}
+    for name, module in agent.modules().items():
+        head = f"module.{name}."
+        module.load_state_dict({k[len(head):]: v for k, v in own.items() if k.startswith(head)})
+    for name, opt in agent.optimizers().items():
+        _load_optimizer(name, opt, own, meta["optimizers"][name])
+    for name, gen in agent.generators().items():
+        gen.set_state(own[f"generator.{name}"].clone())
+    replay.load(own, meta["replay"])
+    agent.load_counters(meta["agent"])
+
+
+def rng_parts() -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
+    """(tensors, JSON record) of the process-wide random streams: torch, python, numpy."""
     py_state = random.getstate()
     np_state: Any = np.random.get_state()  # noqa: NPY002 (the legacy global stream, for third-party code)
-    meta = {
-        "format": CHECKPOINT_FORMAT,
-        "agent": agent.counters(),
-        "optimizers": optim_meta,
-        "replay": replay.counters(),
-        "rng": {
-            "python": [py_state[0], list(py_state[1]), py_state[2]],
-            "numpy": [np_state[0], np_state[1].tolist(), *np_state[2:]],
-        },
-        **extra,
+    return {"rng.torch": torch.get_rng_state()}, {
+        "python": [py_state[0], list(py_state[1]), py_state[2]],
+        "numpy": [np_state[0], np_state[1].tolist(), *np_state[2:]],
     }
-    return tensors, meta
+
+
+def load_rng(tensors: Mapping[str, torch.Tensor], meta: Mapping[str, Any]) -> None:
+    """Put what :func:`rng_parts` recorded back into the process-wide random streams."""
+    torch.set_rng_state(tensors["rng.torch"].clone())
+    py = meta["python"]
+    random.setstate((py[0], tuple(py[1]), py[2]))
+    npst = meta["numpy"]
+    np.random.set_state((str(npst[0]), np.asarray(npst[1], dtype=np.uint32),  # noqa: NPY002
+                         int(npst[2]), int(npst[3]), float(npst[4])))
+
+
+def capture(
+    agent: Agent, replay: ReplayBuffer, extra: dict[str, Any]
+) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
+    """(tensors, JSON record) of a single-seed run: the agent, buffer, global RNGs and ``extra``
+    counters."""
+    tensors, parts = agent_parts(agent, replay)
+    rng_t, rng_m = rng_parts()
+    tensors.update(rng_t)
+    return tensors, {"format": CHECKPOINT_FORMAT, **parts, "rng": rng_m, **extra}
 
 
 def restore(agent: Agent, replay: ReplayBuffer, tensors: dict[str, torch.Tensor],
             meta: dict[str, Any]) -> None:
     """Put what :func:`capture` recorded back into ``agent``, ``replay`` and the global RNGs."""
     try:
-        for name, module in agent.modules().items():
-            prefix = f"module.{name}."
-            module.load_state_dict({k[len(prefix):]: v for k, v in tensors.items() if k.startswith(prefix)})
-        for name, opt in agent.optimizers().items():
-            _load_optimizer(name, opt, tensors, meta["optimizers"][name])
-        for name, gen in agent.generators().items():
-            gen.set_state(tensors[f"generator.{name}"].clone())
-        replay.load(tensors, meta["replay"])
-        agent.load_counters(meta["agent"])
-        torch.set_rng_state(tensors["rng.torch"].clone())
-        py = meta["rng"]["python"]
-        random.setstate((py[0], tuple(py[1]), py[2]))
-        npst = meta["rng"]["numpy"]
-        np.random.set_state((str(npst[0]), np.asarray(npst[1], dtype=np.uint32),  # noqa: NPY002
-                             int(npst[2]), int(npst[3]), float(npst[4])))
+        load_agent_parts(agent, replay, tensors, meta)
+        load_rng(tensors, meta["rng"])
     except (KeyError, RuntimeError, ValueError, TypeError, IndexError) as err:
         raise CheckpointError(f"checkpoint does not fit this run: {type(err).__name__}: {err}") from None
 

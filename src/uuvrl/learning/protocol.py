@@ -85,6 +85,14 @@ class SeedLanes(Protocol):
 
     def actor_of(self, s: int) -> torch.nn.Module: ...
 
+    def state(self) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
+        """(tensors, JSON record) of every lane's learner and buffer, for a checkpoint."""
+        ...
+
+    def load_state(self, tensors: dict[str, torch.Tensor], meta: dict[str, Any]) -> None:
+        """Put what :meth:`state` recorded back."""
+        ...
+
 
 class LearnerLanes:
     """S lanes of S independent :class:`Learner`\\ s, each with its own replay buffer: every
@@ -127,3 +135,24 @@ class LearnerLanes:
 
     def actor_of(self, s: int) -> torch.nn.Module:
         return self.learners[s].actor
+
+    def state(self) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
+        """Each lane's :func:`~uuvrl.learning.checkpoint.agent_parts` under ``lane.S.``."""
+        from uuvrl.learning.checkpoint import agent_parts
+
+        tensors: dict[str, torch.Tensor] = {}
+        metas = []
+        for s, (learner, replay) in enumerate(zip(self.learners, self.replays)):
+            t, m = agent_parts(learner, replay, prefix=f"lane.{s}.")
+            tensors.update(t)
+            metas.append({**m, "phase": self.phases[s]})
+        return tensors, {"n_seeds": self.n_seeds, "lanes": metas}
+
+    def load_state(self, tensors: dict[str, torch.Tensor], meta: dict[str, Any]) -> None:
+        from uuvrl.learning.checkpoint import load_agent_parts
+
+        if int(meta["n_seeds"]) != self.n_seeds:
+            raise ValueError(f"the checkpoint holds {meta['n_seeds']} seeds, these lanes {self.n_seeds}")
+        for s, (learner, replay) in enumerate(zip(self.learners, self.replays)):
+            load_agent_parts(learner, replay, tensors, meta["lanes"][s], prefix=f"lane.{s}.")
+            self.phases[s] = str(meta["lanes"][s]["phase"])

@@ -23,8 +23,8 @@ dispatch overhead of an update is paid once for all of them.
 
 It is the TD3 family's :class:`~uuvrl.learning.protocol.SeedLanes` (registered for
 ``td3``, ``ddpg`` and ``il-td3`` with ``speed.fast_update`` on): the one training loop
-(:mod:`uuvrl.learning.trainer`) drives it like any learner's lanes. Checkpoints and resume are
-single-seed only.
+(:mod:`uuvrl.learning.trainer`) drives it like any learner's lanes, and checkpoints it through
+:meth:`SeedBatchAgent.state`.
 """
 
 from __future__ import annotations
@@ -229,6 +229,50 @@ class SeedBatchAgent:
         self._n_bc[s] = 0
         return out
 
+
+    # ---- checkpoints -------------------------------------------------------------------------
+    def _tensor_sets(self) -> dict[str, list[torch.Tensor]]:
+        """Every stacked tensor of the batch's learning state, by name (views, not copies)."""
+        sets = {"actor": self.actor, "actor_target": self.actor_target, "qf": self.qf,
+                "qf_target": self.qf_target}
+        adams = {"actor_adam": self.actor_adam, "qf_adam": self.qf_adam,
+                 **{f"bc_adam.{s}": a for s, a in enumerate(self.bc_adam)}}
+        for name, (m, v, steps) in adams.items():
+            sets.update({f"{name}.m": m, f"{name}.v": v, f"{name}.step": steps})
+        return sets
+
+    def state(self) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
+        """(tensors, JSON record) of the whole batch for a checkpoint: stacked networks and
+        targets, Adam moments, each seed's generator and replay buffer, the counters."""
+        tensors = {f"batch.{name}.{i}": t.detach().clone().contiguous()
+                   for name, ts in self._tensor_sets().items() for i, t in enumerate(ts)}
+        for s, (g, rb) in enumerate(zip(self.generators, self.replays)):
+            tensors[f"batch.generator.{s}"] = g.get_state()
+            tensors.update({f"lane.{s}.{k}": v for k, v in rb.tensors().items()})
+        meta = {"n_seeds": self.n_seeds, "n_critic_updates": self.n_critic_updates,
+                "switched": self.switched, "replay": [rb.counters() for rb in self.replays]}
+        return tensors, meta
+
+    def load_state(self, tensors: dict[str, torch.Tensor], meta: dict[str, Any]) -> None:
+        """Put what :meth:`state` recorded back, in place (the fast path and the buffers hold
+        views of these tensors)."""
+        if int(meta["n_seeds"]) != self.n_seeds:
+            raise ValueError(f"the checkpoint holds {meta['n_seeds']} seeds, this batch {self.n_seeds}")
+        with torch.no_grad():
+            for name, ts in self._tensor_sets().items():
+                for i, t in enumerate(ts):
+                    src = tensors[f"batch.{name}.{i}"]
+                    if src.shape != t.shape:
+                        raise ValueError(f"batch.{name}.{i} has shape {tuple(src.shape)}, "
+                                         f"this batch {tuple(t.shape)}")
+                    t.copy_(src)
+        for s, (g, rb) in enumerate(zip(self.generators, self.replays)):
+            g.set_state(tensors[f"batch.generator.{s}"].clone())
+            prefix = f"lane.{s}."
+            rb.load({k[len(prefix):]: v for k, v in tensors.items() if k.startswith(prefix)},
+                    meta["replay"][s])
+        self.n_critic_updates = int(meta["n_critic_updates"])
+        self.switched = bool(meta["switched"])
 
     # ---- the training loop's SeedLanes --------------------------------------------------------
     def replay(self, s: int) -> ReplayBuffer:

@@ -15,11 +15,19 @@ become a row of its ``progress.csv``; the next episode begins at the next step.
 Determinism: every episode's env reset is seeded from (seed, episode index), and every other
 random stream is seeded from the seed and checkpointed, so an interrupted single-seed run
 resumed from its checkpoint writes the same numbers as a straight run (``tests/test_train.py``).
-Checkpoints and resume are single-seed only.
+
+A run of several seeds checkpoints each time the seed with the fewest episodes passes a multiple
+of ``train.checkpoint_every``: every seed's learner and buffer, episode counters, best
+validated actor and (for a seed already done) final actor. The episodes then in progress are not
+in it: resumed, such a seed plays that episode again from its start (the same env reset; its
+steps before the checkpoint stay in the buffer). So a resumed batch equals a straight one where
+every seed was between episodes at its checkpoint (fixed-length episodes), and is otherwise
+a batch that replayed a partial episode per seed: the same kind of run, other numbers.
 """
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import random
@@ -65,7 +73,7 @@ from uuvrl.learning.run_folder import (
     write_progress_rows,
     write_run_config,
 )
-from uuvrl.learning.validation import BEST_DIR, LAST_DIR, Validator
+from uuvrl.learning.validation import LAST_DIR, Validator, best_actor_path
 from uuvrl.simulator import SimulationError
 
 __all__ = ["CHECKPOINT_FILE", "EpisodeEnd", "ProgressRow", "Trainer", "episode_seed", "evaluate_actor",
@@ -176,8 +184,6 @@ class Trainer:
         self.run_dir = Path(run_dir)
         self.resume = resume
         n = cfg.train.n_seeds
-        if resume and n > 1:
-            raise ValueError("train.n_seeds > 1 runs cannot be resumed; resume one seed's run")
         self.checkpoint_path = self.run_dir / CHECKPOINT_FILE
         seeds = [cfg.train.seed + k for k in range(n)]
         dirs = [self.run_dir] if n == 1 else [seed_dir(self.run_dir, s) for s in seeds]
@@ -207,8 +213,12 @@ class Trainer:
         self.lanes: SeedLanes = make_lanes(self.obs_dim, self.act_dim, cfg, seeds)
         self.wall_offset_s = 0.0
         """Wall time of the run before this process (resumed runs)."""
-        self._kept_rows: list[list[str]] = []
-        """A resumed run's progress rows up to its checkpoint (written back when it goes on)."""
+        self._kept_rows: dict[int, list[list[str]]] = {}
+        """A resumed run's progress rows per seed up to its checkpoint (written back when it goes on)."""
+        self._kept_best: dict[int, tuple[dict[str, torch.Tensor], dict[str, str]]] = {}
+        """A resumed batch's best validated actor per seed as of its checkpoint (written back too)."""
+        self._checkpoint_level = 0
+        """A batch's last checkpoint, in multiples of ``train.checkpoint_every`` episodes."""
         self._files_written = False
         """Whether :meth:`_write_run_files` has run (a resumed run writes nothing before)."""
         self._t0 = time.perf_counter()
@@ -260,6 +270,9 @@ class Trainer:
         diff = _diff_keys(migrate_legacy_keys(saved), config_to_dict(self.cfg))
         if diff:
             raise ckpt.CheckpointError(f"{path} was written by a different config: " + "; ".join(diff))
+        if self.lanes.n_seeds > 1:
+            self._load_batch_checkpoint(tensors, meta)
+            return
         try:
             episodes, env_steps = int(meta["episode"]), int(meta["env_steps"])
             wall_s = float(meta["wall_s"])
@@ -267,19 +280,86 @@ class Trainer:
         except (KeyError, TypeError, ValueError) as err:
             raise ckpt.CheckpointError(f"{path}: {err}") from None
         lane = self.lanes_state[0]
-        self._kept_rows = kept_progress(lane.run_dir / PROGRESS_FILE, episodes)
+        self._kept_rows = {0: kept_progress(lane.run_dir / PROGRESS_FILE, episodes)}
         if lane.validator is not None:
             lane.validator.resume_from(episodes)
         lane.episodes, lane.env_steps = episodes, env_steps
         self.wall_offset_s = wall_s
 
+    def _load_batch_checkpoint(self, tensors: dict[str, torch.Tensor], meta: dict[str, Any]) -> None:
+        """:meth:`_load_checkpoint` of a run of several seeds (see the module docstring)."""
+        path = self.checkpoint_path
+        try:
+            lanes = meta["lanes"]
+            seeds = [int(x["seed"]) for x in lanes]
+            if seeds != [lane.seed for lane in self.lanes_state]:
+                raise ValueError(f"it holds seeds {seeds}, this run {[x.seed for x in self.lanes_state]}")
+            self.lanes.load_state(tensors, meta["lanes_state"])
+            ckpt.load_rng(tensors, meta["rng"])
+            for s, (lane, rec) in enumerate(zip(self.lanes_state, lanes)):
+                lane.episodes, lane.env_steps = int(rec["episodes"]), int(rec["env_steps"])
+                if rec["final"]:
+                    final = copy.deepcopy(self.lanes.actor_of(s))
+                    final.load_state_dict(_prefixed(tensors, f"final.{s}."))
+                    lane.final_actor = final
+                if rec["best"] is not None:
+                    self._kept_best[s] = (_prefixed(tensors, f"best.{s}."), dict(rec["best"]))
+            wall_s = float(meta["wall_s"])
+        except (KeyError, TypeError, ValueError, RuntimeError, IndexError) as err:
+            raise ckpt.CheckpointError(f"{path} does not fit this run: {type(err).__name__}: {err}") from None
+        for s, lane in enumerate(self.lanes_state):
+            self._kept_rows[s] = kept_progress(lane.run_dir / PROGRESS_FILE, lane.episodes)
+            if lane.validator is not None:
+                lane.validator.resume_from(lane.episodes)
+        self._checkpoint_level = self._batch_level()
+        self.wall_offset_s = wall_s
+
     def save_checkpoint(self, wall_s: float) -> None:
+        """Write ``checkpoint.safetensors`` (atomically: a kill leaves the previous one whole)."""
+        if self.lanes.n_seeds > 1:
+            self._save_batch_checkpoint(wall_s)
+            return
         tensors, meta = ckpt.capture(
             self.agent, self.replay,
             {"config": config_to_dict(self.cfg), "episode": self.episode,
              "env_steps": self.env_steps, "wall_s": wall_s},
         )
         ckpt.save(self.checkpoint_path, tensors, meta)
+
+    def _save_batch_checkpoint(self, wall_s: float) -> None:
+        tensors, lanes_meta = self.lanes.state()
+        rng_t, rng_m = ckpt.rng_parts()
+        tensors.update(rng_t)
+        records = []
+        for s, lane in enumerate(self.lanes_state):
+            if lane.final_actor is not None:
+                tensors.update({f"final.{s}.{k}": v.detach().clone().contiguous()
+                                for k, v in lane.final_actor.state_dict().items()})
+            best_meta = None
+            best = best_actor_path(lane.run_dir)
+            if lane.validator is not None and best.exists():
+                best_t, best_meta = ckpt.read_safetensors(best, ckpt.CheckpointError, "actor file")
+                tensors.update({f"best.{s}.{k}": v for k, v in best_t.items()})
+            # a seed done and playing on in lockstep counts train.episodes (what its rows hold)
+            episodes = min(lane.episodes, self.cfg.train.episodes)
+            records.append({"seed": lane.seed, "episodes": episodes, "env_steps": lane.env_steps,
+                            "final": lane.final_actor is not None, "best": best_meta})
+        meta = {"format": ckpt.CHECKPOINT_FORMAT, "config": config_to_dict(self.cfg),
+                "lanes_state": lanes_meta, "rng": rng_m, "lanes": records, "wall_s": wall_s}
+        ckpt.save(self.checkpoint_path, tensors, meta)
+
+    def _batch_level(self) -> int:
+        every = self.cfg.train.checkpoint_every
+        return min(lane.episodes for lane in self.lanes_state) // every if every else 0
+
+    def _checkpoint_batch(self) -> None:
+        """A batch's checkpoint once the seed with the fewest episodes passes the next multiple
+        of ``train.checkpoint_every`` (the end's is :meth:`run`'s)."""
+        level = self._batch_level()
+        fewest = min(x.episodes for x in self.lanes_state)
+        if level > self._checkpoint_level and fewest < self.cfg.train.episodes:
+            self._checkpoint_level = level
+            self.save_checkpoint(self.wall_offset_s + time.perf_counter() - self._t0)
 
     # ---- stepping ------------------------------------------------------------------------
     def _begin(self, s: int) -> None:
@@ -427,6 +507,10 @@ class Trainer:
                     row = self._record(end, bar)
                     if row is not None:
                         rows.append(row)
+                if self.lanes.n_seeds > 1:  # after every episode that ended on this step is recorded
+                    self._checkpoint_batch()
+            if self.lanes.n_seeds > 1 and rows:  # as a single-seed run's last: --resume trains on
+                self.save_checkpoint(self.wall_offset_s + time.perf_counter() - self._t0)
         finally:
             if bar is not None:
                 bar.close()
@@ -446,13 +530,16 @@ class Trainer:
             return
         self.run_dir.mkdir(parents=True, exist_ok=True)
         write_run_config(self.cfg, self.run_dir / CONFIG_FILE)
-        for lane in self.lanes_state:
+        for s, lane in enumerate(self.lanes_state):
             lane.run_dir.mkdir(parents=True, exist_ok=True)
             if lane.run_dir != self.run_dir:
                 write_run_config(lane.cfg, lane.run_dir / CONFIG_FILE)
             path = lane.run_dir / PROGRESS_FILE
             if self.resume:
-                write_progress_rows(path, self._kept_rows)
+                write_progress_rows(path, self._kept_rows[s])
+                if s in self._kept_best:
+                    best_actor_path(lane.run_dir).parent.mkdir(exist_ok=True)
+                    ckpt.write_safetensors(best_actor_path(lane.run_dir), *self._kept_best[s])
             else:
                 start_progress(path)
             if lane.validator is not None:
@@ -485,12 +572,17 @@ class Trainer:
         self._write_run_files(writers=False)
         for s, lane in enumerate(self.lanes_state):
             actor = lane.final_actor if lane.final_actor is not None else self.lanes.actor_of(s)
-            best = lane.run_dir / BEST_DIR / "actor.safetensors"
+            best = best_actor_path(lane.run_dir)
             if lane.validator is not None and best.exists():
                 (lane.run_dir / LAST_DIR).mkdir(exist_ok=True)
                 export_run(actor, lane.env, lane.cfg, lane.run_dir / LAST_DIR, lane.episodes, lane.env_steps)
                 actor = load_actor(best)
             export_run(actor, lane.env, lane.cfg, lane.run_dir, lane.episodes, lane.env_steps)
+def _prefixed(tensors: dict[str, torch.Tensor], prefix: str) -> dict[str, torch.Tensor]:
+    """The tensors named ``prefix...``, without the prefix."""
+    return {k[len(prefix):]: v for k, v in tensors.items() if k.startswith(prefix)}
+
+
 def evaluate_actor(actor: torch.nn.Module, cfg: Config, episodes: int = 1, seed: int = 10_000,
                    **env_overrides: Any) -> float:
     """Mean undiscounted return of the deterministic actor over ``episodes`` (env options of

@@ -50,6 +50,11 @@ VALIDATED_DIR = "validated"
 """With ``train.keep_validated_actors``: every validated actor, by episode (:func:`validated_actor_path`)."""
 
 
+def best_actor_path(run_dir: str | Path) -> Path:
+    """Where validation keeps the best-scoring actor of a run so far (exported at its end)."""
+    return Path(run_dir) / BEST_DIR / "actor.safetensors"
+
+
 def validated_actor_path(run_dir: str | Path, episode: int) -> Path:
     """Where ``train.keep_validated_actors`` keeps the actor validated after ``episode``."""
     return Path(run_dir) / VALIDATED_DIR / f"episode-{episode:04d}.safetensors"
@@ -183,7 +188,7 @@ class Validator:
         if best:
             self.best_score, self.best_episode = score, episode
             (self.run_dir / BEST_DIR).mkdir(exist_ok=True)
-            save_actor(actor, self.run_dir / BEST_DIR / "actor.safetensors")  # type: ignore[arg-type]
+            save_actor(actor, best_actor_path(self.run_dir))  # type: ignore[arg-type]
         if self.cfg.train.keep_validated_actors:
             (self.run_dir / VALIDATED_DIR).mkdir(exist_ok=True)
             save_actor(actor, validated_actor_path(self.run_dir, episode))  # type: ignore[arg-type]
@@ -283,5 +288,6 @@ def handover(run_dir: str | Path, first: int = 20,
 
 
 __all__ = ["BEST_DIR", "LAST_DIR", "VALIDATED_DIR", "VALIDATION_COLUMNS", "VALIDATION_DOMAIN",
-           "VALIDATION_FILE", "Validator", "episodes_to_beat_pid", "handover", "read_validation",
+           "VALIDATION_FILE", "Validator", "best_actor_path", "episodes_to_beat_pid", "handover",
+           "read_validation",
            "validated_actor_path", "validation_env_options"]

@@ -197,9 +197,12 @@ def run_seed_batch(units: Sequence[RunSpec | Mapping[str, Any]], out_dir: str | 
                    ) -> list[dict[str, Any]]:
     """Train runs that differ only in consecutive ``train.seed`` as one seed batch (one process,
     :class:`~uuvrl.learning.trainer.Trainer` with ``train.n_seeds``), then file each seed's folder
-    under its own run id and evaluate it there. A seed batch keeps no checkpoints: interrupted,
-    it starts again (whole); its finished seeds are each a complete run that later sweeps skip."""
-    from uuvrl.learning.trainer import Trainer
+    under its own run id and evaluate it there. The batch trains in ``OUT/batches/FIRST_RUN_ID``
+    and checkpoints every ``train.checkpoint_every`` episodes of its slowest seed: interrupted, it
+    resumes from there (a checkpoint of another config, or none, starts the batch again). Its
+    finished seeds are each a complete run that later sweeps skip."""
+    from uuvrl.learning.checkpoint import CheckpointError
+    from uuvrl.learning.trainer import CHECKPOINT_FILE, Trainer
 
     specs = [as_spec(s) for s in units]
     if len(specs) == 1:
@@ -213,11 +216,23 @@ def run_seed_batch(units: Sequence[RunSpec | Mapping[str, Any]], out_dir: str | 
                              f"{specs[0].run_id} but for train.seed = {first.train.seed + k}")
     t0 = time.perf_counter()
     batch_dir = Path(out_dir) / "batches" / specs[0].run_id
-    if batch_dir.exists():  # the leftovers of an interrupted batch
-        shutil.rmtree(batch_dir)
     cfg = dataclasses.replace(first, train=dataclasses.replace(first.train, n_seeds=len(specs)))
-    Trainer(cfg, batch_dir).run()
-    batch_info = {"runs": [s.run_id for s in specs], "train_wall_s": time.perf_counter() - t0}
+    trainer = None
+    if (batch_dir / CHECKPOINT_FILE).exists():
+        try:
+            trainer = Trainer(cfg, batch_dir, resume=True)
+        except CheckpointError as err:
+            print(f"seed batch {specs[0].batch!r}: starting again ({err})", flush=True)
+    if trainer is None:
+        if batch_dir.exists():  # the leftovers of a batch interrupted before its first checkpoint
+            shutil.rmtree(batch_dir)
+        trainer = Trainer(cfg, batch_dir)
+    resumed_from = [lane.episodes for lane in trainer.lanes_state] if trainer.resume else None
+    trainer.run()
+    train_wall_s = trainer.wall_offset_s + time.perf_counter() - t0
+    del trainer
+    batch_info = {"runs": [s.run_id for s in specs], "train_wall_s": train_wall_s,
+                  "resumed_from_episodes": resumed_from}
     results = []
     for k, spec in enumerate(specs):
         shutil.rmtree(run_dir_of(spec, out_dir), ignore_errors=True)  # any single-run leftovers

@@ -2,7 +2,7 @@
 
 A task asks for ``cpus_per_run`` CPUs and runs single-threaded. A task whose worker dies is
 retried by Ray up to ``max_retries`` times and resumes from the checkpoints in the output folder
-(a seed batch starts again, as on the local backend). The output folder must be a path every
+(a seed batch from its own, as on the local backend). The output folder must be a path every
 node can reach (a shared filesystem). A grid's ``search`` runs on Ray Tune (:mod:`.ray_tune`).
 """
 
