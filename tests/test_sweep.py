@@ -375,16 +375,21 @@ def test_an_interrupted_seed_batch_resumes_from_its_checkpoint(tmp_path: Path,
         return row
 
     monkeypatch.setattr(Trainer, "_record", killed)
-    with pytest.raises(KeyboardInterrupt):
-        run_seed_batch(specs, tmp_path / "broken")
+    for name in ("broken", "damaged"):
+        with pytest.raises(KeyboardInterrupt):
+            run_seed_batch(specs, tmp_path / name)
     monkeypatch.setattr(Trainer, "_record", record)
     assert not (tmp_path / "broken" / "runs").exists()
-    resumed = run_seed_batch(specs, tmp_path / "broken")
-    for a, b in zip(straight, resumed):
+    ckpt = tmp_path / "damaged" / "batches" / specs[0].run_id / "checkpoint.safetensors"
+    ckpt.write_bytes(ckpt.read_bytes()[:-100])  # a damaged checkpoint: the batch starts again
+    resumed, again = run_seed_batch(specs, tmp_path / "broken"), run_seed_batch(specs, tmp_path / "damaged")
+    assert straight[0]["seed_batch"]["resumed_from_episodes"] is None
+    for a, b, c in zip(straight, resumed, again):
         assert b["status"] == "ok" and b["seed_batch"]["resumed_from_episodes"] == [2, 2]
-        assert straight[0]["seed_batch"]["resumed_from_episodes"] is None
-        assert b["train"]["final_reward"] == a["train"]["final_reward"]
-        assert b["scenarios"]["task2-normal"]["return"] == a["scenarios"]["task2-normal"]["return"]
+        assert c["status"] == "ok" and c["seed_batch"]["resumed_from_episodes"] is None
+        for r in (b, c):
+            assert r["train"]["final_reward"] == a["train"]["final_reward"]
+            assert r["scenarios"]["task2-normal"]["return"] == a["scenarios"]["task2-normal"]["return"]
 
 
 def test_a_seed_batch_of_different_configs_names_the_run(tmp_path: Path) -> None:

@@ -30,7 +30,7 @@ from uuvrl.experiments.scenarios import load_scenario
 from uuvrl.experiments.sweep.spec import RunSpec, as_spec
 from uuvrl.experiments.timeseries import FILE_NAME as TIMESERIES_FILE
 from uuvrl.experiments.timeseries import write_timeseries
-from uuvrl.io import check_path_name, write_json
+from uuvrl.io import FileFormatError, check_path_name, write_json
 from uuvrl.io import read_json as io_read_json
 from uuvrl.learning.config import Config, config_to_dict
 
@@ -199,9 +199,8 @@ def run_seed_batch(units: Sequence[RunSpec | Mapping[str, Any]], out_dir: str | 
     :class:`~uuvrl.learning.trainer.Trainer` with ``train.n_seeds``), then file each seed's folder
     under its own run id and evaluate it there. The batch trains in ``OUT/batches/FIRST_RUN_ID``
     and checkpoints every ``train.checkpoint_every`` episodes of its slowest seed: interrupted, it
-    resumes from there (a checkpoint of another config, or none, starts the batch again). Its
-    finished seeds are each a complete run that later sweeps skip."""
-    from uuvrl.learning.checkpoint import CheckpointError
+    resumes from there (a checkpoint of another config, a damaged one, or none starts the batch
+    again). Its finished seeds are each a complete run that later sweeps skip."""
     from uuvrl.learning.trainer import CHECKPOINT_FILE, Trainer
 
     specs = [as_spec(s) for s in units]
@@ -221,7 +220,7 @@ def run_seed_batch(units: Sequence[RunSpec | Mapping[str, Any]], out_dir: str | 
     if (batch_dir / CHECKPOINT_FILE).exists():
         try:
             trainer = Trainer(cfg, batch_dir, resume=True)
-        except CheckpointError as err:
+        except FileFormatError as err:  # a checkpoint of another config, or a damaged file
             print(f"seed batch {specs[0].batch!r}: starting again ({err})", flush=True)
     if trainer is None:
         if batch_dir.exists():  # the leftovers of a batch interrupted before its first checkpoint
