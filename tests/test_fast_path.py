@@ -228,8 +228,10 @@ def test_seed_batch_trainer_writes_one_run_folder_per_seed(tmp_path, algo: str) 
         first = "imitation" if algo == "il-td3" else "warmup"
         assert [r["phase"] for r in rows] == [first, first, "rl", "rl"]
         assert math.isfinite(float(rows[-1]["critic_loss"]))  # a plain float, not "np.float64(...)"
-    with pytest.raises(ValueError, match="n_seeds > 1 runs cannot be resumed"):
-        Trainer(cfg, tmp_path, resume=True)
+    again = Trainer(cfg, tmp_path, resume=True)  # a finished batch resumes at its end
+    assert [lane.episodes for lane in again.lanes_state] == [4, 4]
+    with pytest.raises(ValueError, match="already holds a run"):
+        Trainer(cfg, tmp_path)
 
 
 def test_compile_auto_follows_the_planned_number_of_updates() -> None:
