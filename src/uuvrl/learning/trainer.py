@@ -578,6 +578,8 @@ class Trainer:
                 export_run(actor, lane.env, lane.cfg, lane.run_dir / LAST_DIR, lane.episodes, lane.env_steps)
                 actor = load_actor(best)
             export_run(actor, lane.env, lane.cfg, lane.run_dir, lane.episodes, lane.env_steps)
+
+
 def _prefixed(tensors: dict[str, torch.Tensor], prefix: str) -> dict[str, torch.Tensor]:
     """The tensors named ``prefix...``, without the prefix."""
     return {k[len(prefix):]: v for k, v in tensors.items() if k.startswith(prefix)}
