@@ -340,6 +340,47 @@ def test_critic_warmup_trains_only_the_critics_and_counts_no_update(fast_update:
     assert agent.end_episode(rb)["critic_loss"] > 0  # the warm-up's losses are logged
 
 
+def test_lr_decay_is_linear_to_its_final_fraction() -> None:
+    from uuvrl.learning.td3 import lr_scale
+
+    algo, _ = algo_and_speed(lr_decay_updates=100, lr_final_fraction=0.1)
+    assert [lr_scale(algo, n) for n in (0, 50, 100, 1000)] == pytest.approx([1.0, 0.55, 0.1, 0.1])
+    assert lr_scale(algo_and_speed()[0], 10**6) == 1.0  # off by default
+
+
+@pytest.mark.parametrize(("fast_update", "seeds"), [(False, 1), (True, 1), (True, 2)])
+def test_lr_decayed_to_zero_stops_learning(fast_update: bool, seeds: int) -> None:
+    """lr_decay_updates=1, final fraction 0: the first counted update moves the networks, every
+    later one leaves them as they are (one-seed reference and fast paths, and a seed batch)."""
+    from uuvrl.learning.seeds import SeedBatchAgent
+
+    def nets(agent: object) -> list[torch.Tensor]:
+        if isinstance(agent, SeedBatchAgent):
+            return [t.clone() for t in (*agent.actor, *agent.qf)]
+        assert isinstance(agent, TD3)
+        return [p.detach().clone() for p in (*agent.actor.parameters(), *agent.qf.parameters())]
+
+    for decay, moves in ((1, False), (0, True)):
+        algo, speed = algo_and_speed(name="td3", actor_hidden=(8,), critic_hidden=(8,), batch_size=8,
+                                     fused_adam=False, fast_update=fast_update, matmul_dtype="float32",
+                                     lr_decay_updates=decay, lr_final_fraction=0.0)
+        agent = (TD3(2, 1, algo, seed=0, speed=speed) if seeds == 1
+                 else SeedBatchAgent(2, 1, algo, list(range(seeds)), speed=speed))
+        buffers = [agent.replays[s] for s in range(seeds)] if isinstance(agent, SeedBatchAgent) \
+            else [ReplayBuffer(100, 2, 1)]
+        rng = np.random.default_rng(0)
+        for rb in buffers:
+            rb.add(rng.normal(size=(50, 2)), rng.uniform(-1, 1, (50, 1)), rng.normal(size=50),
+                   rng.normal(size=(50, 2)), np.zeros(50))
+        before = nets(agent)
+        agent.train(buffers[0], 2) if isinstance(agent, TD3) else agent.train(2)  # lr, then 0
+        after_first = nets(agent)
+        assert not all(torch.equal(a, b) for a, b in zip(before, after_first))
+        agent.train(buffers[0], 4) if isinstance(agent, TD3) else agent.train(4)
+        still = all(torch.equal(a, b) for a, b in zip(after_first, nets(agent)))
+        assert still != moves, (decay, fast_update, seeds)
+
+
 def test_docs_config_table_matches_the_config_classes() -> None:
     """docs/learning.md quotes keys_table(); a changed default or doc line must reach the docs."""
     from pathlib import Path

@@ -269,6 +269,18 @@ def test_bad_checkpoint_or_config_is_refused_and_nothing_is_lost(tmp_path: Path)
     assert (run / "progress.csv").read_bytes() == before["progress.csv"]
 
 
+def test_a_checkpoint_without_a_key_added_since_resumes_at_its_default(tmp_path: Path) -> None:
+    from uuvrl.learning import checkpoint as ckpt
+
+    run = _run(Trainer(small_config("train.episodes=2"), tmp_path / "run"))
+    tensors, meta = ckpt.load(run / "checkpoint.safetensors")
+    del meta["config"]["algo"]["lr_decay_updates"]  # as written before the key existed
+    ckpt.save(run / "checkpoint.safetensors", tensors, meta)
+    assert Trainer(small_config("train.episodes=3"), run, resume=True).episode == 2
+    with pytest.raises(CheckpointError, match=r"algo\.lr_decay_updates \(checkpoint None, now 5\)"):
+        Trainer(small_config("train.episodes=3", "algo.lr_decay_updates=5"), run, resume=True)
+
+
 def test_export_onnx_matches_torch_and_policies_act(tmp_path: Path) -> None:
     run = _run(Trainer(small_config("train.episodes=2"), tmp_path / "run"))
     onnx_policy = OnnxPolicy.from_run(run)

@@ -192,6 +192,12 @@ class AlgoConfig:
         0, "TD3 family (td3, ddpg, residual-td3): env steps after the warm-up whose updates train "
         "the critics only, the actor fixed, so its first gradient comes from a critic that has "
         "learnt (0 = off; docs/learning.md)", 0, 10**7)
+    lr_decay_updates: int = _f(
+        0, "TD3 family: counted critic updates (after any warm-up and burn-in) over which actor_lr "
+        "and critic_lr fall linearly to lr_final_fraction of their value, then stay (0 = constant)",
+        0, 10**9)
+    lr_final_fraction: float = _f(0.1, "TD3 family: the learning rates' share left after "
+                                  "lr_decay_updates", 0, 1)
     bc_batch_size: int = _f(64, "BC mini-batch size K", 1, 100_000)
     bc_iterations: int = _f(10, "BC gradient steps per episode (paper's T = 10)", 0, 100_000)
     bc_lr: float = _f(1e-3, "BC Adam learning rate lambda", 0, 1, lo_open=True)

@@ -187,7 +187,8 @@ class SeedBatchAgent:
         assert idx is not None
         pattern = tuple(not critic_only and (self.n_critic_updates + i + 1) % cfg.policy_delay == 0
                         for i in range(n_updates))
-        settings = fast_settings(cfg, self.speed, pattern, self.n_seeds, False, self.n_critics, self.lowp)
+        settings = fast_settings(cfg, self.speed, pattern, self.n_seeds, False, self.n_critics, self.lowp,
+                                 self.n_critic_updates)
         # row of (seed s, index i) in the flattened buffers: s * capacity + i
         rows = list((idx + self._row_offsets).flatten(1))
         q_sum, a_sum, _ = fast.td3_steps(

@@ -53,14 +53,28 @@ def make_adam(params: list[torch.nn.Parameter], lr: float, fused: bool) -> torch
     return torch.optim.Adam(params, lr=lr)
 
 
+def lr_scale(cfg: AlgoConfig, n_critic_updates: int) -> float:
+    """The share of ``actor_lr`` and ``critic_lr`` an update uses after ``n_critic_updates``
+    counted updates: 1 until ``lr_decay_updates`` is set, then falling linearly to
+    ``lr_final_fraction`` at ``lr_decay_updates`` and staying there."""
+    if cfg.lr_decay_updates == 0:
+        return 1.0
+    done = min(1.0, n_critic_updates / cfg.lr_decay_updates)
+    return 1.0 - (1.0 - cfg.lr_final_fraction) * done
+
+
 def fast_settings(cfg: AlgoConfig, speed: SpeedConfig, pattern: tuple[bool, ...], n_seeds: int,
-                  actor_linear: bool, n_critics: int, lowp: bool) -> dict[str, Any]:
+                  actor_linear: bool, n_critics: int, lowp: bool, n_critic_updates: int = 0
+                  ) -> dict[str, Any]:
     """Keyword arguments of :func:`uuvrl.learning.fast.td3_steps` from ``algo`` and ``speed``
-    (one seed's :class:`TD3` and ``seeds.SeedBatchAgent`` alike)."""
+    (one seed's :class:`TD3` and ``seeds.SeedBatchAgent`` alike), the learning rates at
+    ``n_critic_updates`` (:func:`lr_scale`; one rate for the call's updates)."""
+    scale = lr_scale(cfg, n_critic_updates)
     return dict(
         pattern=pattern, n_seeds=n_seeds, actor_linear=actor_linear, n_critics=n_critics,
         gamma=cfg.gamma, policy_noise=cfg.policy_noise, noise_clip=cfg.noise_clip, tau=cfg.tau,
-        actor_lr=cfg.actor_lr, critic_lr=cfg.critic_lr, lowp=lowp, fused_adam=speed.fused_adam,
+        actor_lr=cfg.actor_lr * scale, critic_lr=cfg.critic_lr * scale, lowp=lowp,
+        fused_adam=speed.fused_adam,
         compile_grads=bool(speed.compile), cpp_wrapper=speed.compile_cpp_wrapper,
         whole_graph=bool(speed.compile if speed.compile_whole_update is None
                          else speed.compile_whole_update),
@@ -195,6 +209,12 @@ class TD3:
         if self.speed.fast_update:
             self.train_fast(replay, n_updates, critic_only, next_obs)
             return
+        if self.cfg.lr_decay_updates:  # one rate for the call's updates, as the fast path
+            scale = lr_scale(self.cfg, self.n_critic_updates)
+            for opt, lr in ((self.qf_optimizer, self.cfg.critic_lr),
+                            (self.actor_optimizer, self.cfg.actor_lr)):
+                for group in opt.param_groups:
+                    group["lr"] = lr * scale
         for _ in range(n_updates):
             self.update(replay.sample(self.cfg.batch_size), critic_only)
 
@@ -234,7 +254,8 @@ class TD3:
         pattern = tuple(not critic_only and (self.n_critic_updates + i + 1) % cfg.policy_delay == 0
                         for i in range(n_updates))
         actor, actor_target, qf, qf_target, actor_adam, qf_adam = self._fast_state()
-        settings = fast_settings(cfg, self.speed, pattern, 1, True, self.qf.n_critics, self.lowp)
+        settings = fast_settings(cfg, self.speed, pattern, 1, True, self.qf.n_critics, self.lowp,
+                                 self.n_critic_updates)
         # one seed: the buffers (capacity, ...) are already the flattened layout, rows = indices
         buffers = (replay.obs, replay.actions, replay.rewards, replay.next_obs, replay.terminated)
         in_graph = self.speed.act_in_update and settings["whole_graph"]

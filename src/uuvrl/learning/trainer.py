@@ -128,11 +128,16 @@ def export_run(actor: torch.nn.Module, env: gymnasium.Env, cfg: Config, run_dir:
 
 
 def _diff_keys(a: dict[str, Any], b: dict[str, Any]) -> list[str]:
+    """The keys where checkpoint config ``a`` and config ``b`` differ, but the resumable ones and
+    a key ``a`` lacks (added to uuvrl since it was written) where ``b`` holds its default."""
+    defaults = config_to_dict(Config())
     out = []
     for section in a.keys() | b.keys():
         sa, sb = a.get(section, {}), b.get(section, {})
         for key in sa.keys() | sb.keys():
             dotted = f"{section}.{key}"
+            if key not in sa and key in sb and sb[key] == defaults.get(section, {}).get(key, object()):
+                continue
             if dotted not in RESUMABLE_KEYS and sa.get(key) != sb.get(key):
                 out.append(f"{dotted} (checkpoint {sa.get(key)!r}, now {sb.get(key)!r})")
     return sorted(out)
