@@ -18,6 +18,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import torch
 
+from uuvrl.learning.checkpoint import agent_parts, load_agent_parts
 from uuvrl.learning.replay import ReplayBuffer
 
 
@@ -138,8 +139,6 @@ class LearnerLanes:
 
     def state(self) -> tuple[dict[str, torch.Tensor], dict[str, Any]]:
         """Each lane's :func:`~uuvrl.learning.checkpoint.agent_parts` under ``lane.S.``."""
-        from uuvrl.learning.checkpoint import agent_parts
-
         tensors: dict[str, torch.Tensor] = {}
         metas = []
         for s, (learner, replay) in enumerate(zip(self.learners, self.replays)):
@@ -149,8 +148,6 @@ class LearnerLanes:
         return tensors, {"n_seeds": self.n_seeds, "lanes": metas}
 
     def load_state(self, tensors: dict[str, torch.Tensor], meta: dict[str, Any]) -> None:
-        from uuvrl.learning.checkpoint import load_agent_parts
-
         if int(meta["n_seeds"]) != self.n_seeds:
             raise ValueError(f"the checkpoint holds {meta['n_seeds']} seeds, these lanes {self.n_seeds}")
         for s, (learner, replay) in enumerate(zip(self.learners, self.replays)):
