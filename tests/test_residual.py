@@ -374,3 +374,63 @@ def test_policy_file_gate_is_checked() -> None:
                         ("0.1", "must be a list")):
         with pytest.raises(PolicyFileError, match=r"residual\.gate.*" + match):
             PolicyFile.from_dict(_residual_policy({**base["residual"], "gate": gate}))
+
+
+def test_observing_the_base_appends_its_action_and_sends_the_same_actions() -> None:
+    """``algo.residual_observe_base``: the learner's observation is the env's followed by the
+    base's action for it, and for the same corrections the env sends exactly what the plain
+    residual env sends (the base is asked once per observation, only earlier)."""
+    seen_env = make_learner_env(_cfg(residual_observe_base=True))
+    plain_env = make_learner_env(_cfg())
+    assert isinstance(seen_env, ResidualPIDEnv) and seen_env.observation_space.shape == (10,)
+    assert seen_env.actor_observation_names[6:] == [f"base_action:F{i}" for i in range(1, 5)]
+    obs, info = seen_env.reset(seed=4)
+    p_obs, _ = plain_env.reset(seed=4)
+    pid = PIDController.for_env(make_env(_cfg()))
+    pid.reset(1)
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        assert np.array_equal(obs[:6], p_obs)
+        expect = pid.act(np.asarray(p_obs)[None], batch_info(info))[0]
+        assert np.array_equal(obs[6:], expect.astype(np.float32))
+        u = rng.uniform(-1, 1, 4)
+        obs, r, _, _, info = seen_env.step(u)
+        p_obs, p_r, *_ = plain_env.step(u)
+        assert np.array_equal(seen_env.last_action, plain_env.last_action) and r == p_r
+
+
+def test_a_run_that_observes_its_base_evaluates_as_it_trained(tmp_path: Path) -> None:
+    run = _train(tmp_path, "seen", "algo.residual_observe_base=true")
+    policy = read_policy_file(run)
+    assert policy.observes_base and policy.obs_dim == 10
+    assert policy.env_observation_names == ("z_err", "phi_err", "theta_err", "w", "p", "q")
+    actor = load_actor(run / "actor.safetensors")
+    assert actor.obs_dim == 10
+    env = make_learner_env(_cfg(residual_observe_base=True))
+    for backend in ("auto", "onnx"):
+        loaded = load_controller(run, backend=backend)
+        assert isinstance(loaded.controller, ResidualController) and loaded.controller.observe_base
+        loaded.controller.reset(1)
+        obs, info = env.reset(seed=3)
+        for _ in range(20):  # the controller sends what the training env sends for the actor's u
+            sent = loaded.controller.act(np.asarray(obs[:6])[None], batch_info(info))[0]
+            with torch.no_grad():
+                u = actor(torch.from_numpy(np.asarray(obs, np.float32))[None])[0].numpy()
+            obs, _, _, _, info = env.step(u)
+            assert np.allclose(sent, env.last_action, atol=1e-5)
+    records, _ = evaluate(load_controller(run), load_scenario("task1-current"))
+    assert records[0].observations.shape[1] == 6  # the scenario's own observation
+
+
+def test_policy_file_observe_base_is_checked() -> None:
+    base = _residual_policy({"base": "pid", "scale": 0.3, "observe_base": True})
+    base["observation"] = {"names": ["a", "b", "base_action:F1"], "shape": [3], "dtype": "float32"}
+    pf = PolicyFile.from_dict(base)
+    assert pf.observes_base and pf.env_observation_names == ("a", "b") and pf.to_dict() == base
+    with pytest.raises(PolicyFileError, match=r"residual\.observe_base.*end with \['base_action:F1'\]"):
+        PolicyFile.from_dict({**base, "observation": {"names": ["a", "b", "c"]}})
+    with pytest.raises(PolicyFileError, match=r"residual\.observe_base.*true or false"):
+        PolicyFile.from_dict({**base, "residual": {**base["residual"], "observe_base": "yes"}})
+    with pytest.raises(PolicyFileError, match=r"'residual\.gate' has 3 entries; the observation has 2"):
+        PolicyFile.from_dict({**base, "residual": {**base["residual"], "gate": [0.1, 0.1, 0.1]}})
+    assert not PolicyFile.from_dict(_residual_policy({"base": "pid", "scale": 0.3})).observes_base

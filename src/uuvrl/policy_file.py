@@ -28,6 +28,11 @@ with the base the file names: the paper's PID of the task (``pid``) or a named c
 without the key are plain policies, as before. A gated residual (``algo.residual_gate``) adds
 ``"gate": [...]`` (one scale >= 0 per observation entry) and the mapping RESIDUAL_GATED_MAPPING:
 the correction is multiplied by ``g`` (:func:`uuvrl.controllers.residual.residual_gate`).
+A residual whose actor also reads its base's action (``algo.residual_observe_base``) adds
+``"observe_base": true``: the graph's input is then the task's observation followed by the base's
+action of the step, one entry per thruster, named ``BASE_INPUT_PREFIX + thruster`` at the end of
+``observation.names`` (:attr:`PolicyFile.env_observation_names` are the entries before them, what
+the env or the vehicle provides).
 """
 
 from __future__ import annotations
@@ -51,6 +56,8 @@ RESIDUAL_BASES = ("pid", "pid-tuned", "lqr", "mpc")
 """Controllers a residual policy can correct (``residual.base``: one of these names, with options
 as ``NAME:KEY=VALUE,...``; :mod:`uuvrl.controllers.registry`)."""
 RESIDUAL_MAPPING = "action = clip(base_action + scale * thrust_n / thrust_limit_n, -1, 1)"
+BASE_INPUT_PREFIX = "base_action:"
+"""Prefix of the observation names of a residual's base action (``base_action:F1``, ...)."""
 RESIDUAL_GATED_MAPPING = ("action = clip(base_action + scale * g * thrust_n / thrust_limit_n, -1, 1), "
                           "g = min(1, norm(obs_i / gate_i over gate_i > 0))")
 
@@ -152,6 +159,18 @@ class PolicyFile:
     @property
     def act_dim(self) -> int:
         return len(self.thruster_names)
+
+    @property
+    def observes_base(self) -> bool:
+        """A residual policy whose graph reads its base's action after the observation
+        (``residual.observe_base``)."""
+        return self.residual is not None and self.residual.get("observe_base") is True
+
+    @property
+    def env_observation_names(self) -> tuple[str, ...]:
+        """The observation entries the env (or the vehicle's telemetry) provides: every name but
+        the base-action inputs of a residual that observes its base."""
+        return self.observation_names[:-self.act_dim] if self.observes_base else self.observation_names
 
     def resolved_observation_set(self, default: str) -> str:
         """The observation set to build the env or the deployment's observation with: the file's
@@ -349,10 +368,19 @@ class PolicyFile:
         scale: Any = res.get("scale")
         if not _is_number(scale) or not (math.isfinite(scale) and scale > 0):
             raise fail("residual.scale", f"must be a finite number > 0, got {scale!r}")
+        observe = res.get("observe_base", False)
+        if not isinstance(observe, bool):
+            raise fail("residual.observe_base", f"must be true or false, got {observe!r}")
+        if observe:
+            want = [BASE_INPUT_PREFIX + t for t in self.thruster_names]
+            if list(self.observation_names[-len(want):]) != want or len(self.observation_names) <= len(want):
+                raise fail("residual.observe_base", f"is true, so observation.names must end with {want} "
+                           f"after the env's entries, got {list(self.observation_names)}")
+        env_names = list(self.env_observation_names)
         gate = res.get("gate")
-        problem = None if gate is None else gate_problem(gate, len(self.observation_names))
+        problem = None if gate is None else gate_problem(gate, len(env_names))
         if problem is not None:
-            raise fail("residual.gate", f"{problem} ({list(self.observation_names)})")
+            raise fail("residual.gate", f"{problem} ({env_names})")
         reading = res.get("pid_reading")
         if reading is not None and (not isinstance(reading, str) or not reading):
             raise fail("residual.pid_reading", f"must be a non-empty string, got {reading!r}")

@@ -19,7 +19,9 @@ settles; the correction shapes the transients and the response away from the set
 ``policy.json`` of such a policy carries ``"residual": {"base": "pid", "scale": ...,
 "pid_reading": ...}`` or ``{"base": "lqr", ...}`` (:attr:`uuvrl.policy_file.PolicyFile.residual`);
 :func:`base_for_policy` builds the base it names from the file alone (vehicle, task, dt,
-thrusters), so an ONNX-only install (``uuvrl deploy``) runs it too.
+thrusters), so an ONNX-only install (``uuvrl deploy``) runs it too. With ``"observe_base": true``
+the residual reads ``[obs, base_action]`` (its actor was trained on the base's action of each
+step beside the observation): the controller computes the base first and appends it.
 """
 
 from __future__ import annotations
@@ -73,10 +75,11 @@ class ResidualController:
     where ``gate`` is given), clipped to [-1, 1] (a Controller).
 
     ``residual`` is a learned policy whose actions lie in [-1, 1] (the exported actor), so the
-    correction stays within +/- ``scale`` of the base's action."""
+    correction stays within +/- ``scale`` of the base's action. With ``observe_base`` it reads
+    the observation with the base's action appended (:func:`with_base_action`)."""
 
     def __init__(self, base: Controller, residual: Controller, scale: float,
-                 gate: Any = None) -> None:
+                 gate: Any = None, observe_base: bool = False) -> None:
         if not (math.isfinite(scale) and scale > 0):
             raise ValueError(f"residual scale must be a finite number > 0, got {scale!r}")
         if not math.isclose(float(base.dt), float(residual.dt)):
@@ -85,6 +88,7 @@ class ResidualController:
         self.residual = residual
         self.scale = float(scale)
         self.gate = None if gate is None else check_gate(gate)
+        self.observe_base = bool(observe_base)
         self.dt = float(residual.dt)
 
     def reset(self, n_envs: int) -> None:
@@ -94,7 +98,17 @@ class ResidualController:
     def act(self, obs: FloatArray, info: Mapping[str, Any]) -> FloatArray:
         base = self.base.act(obs, info)
         g = None if self.gate is None else residual_gate(obs, self.gate)
-        return residual_action(base, self.residual.act(obs, info), self.scale, g)
+        seen = with_base_action(obs, base).astype(np.float64) if self.observe_base else obs  # exact
+        return residual_action(base, self.residual.act(seen, info), self.scale, g)
+
+
+def with_base_action(obs: Any, base: Any) -> NDArray[np.float32]:
+    """``[obs, base]`` along the last axis in float32: the input of a residual actor that
+    observes its base (training's :class:`uuvrl.learning.residual.ResidualPIDEnv` and
+    :class:`ResidualController` both build it here)."""
+    o = np.asarray(obs, dtype=np.float32)
+    b = np.asarray(base, dtype=np.float32).reshape(*o.shape[:-1], -1)
+    return np.concatenate([o, b], axis=-1)
 
 
 def base_for_policy(policy: PolicyFile, task: str) -> Controller:
@@ -124,8 +138,9 @@ def residual_controller(policy: PolicyFile, learned: Controller, task: str) -> R
     scale = policy.residual_scale
     if scale is None or policy.residual is None:
         raise ValueError("policy.json has no 'residual' entry: not a residual policy")
-    return ResidualController(base_for_policy(policy, task), learned, scale, policy.residual.get("gate"))
+    return ResidualController(base_for_policy(policy, task), learned, scale, policy.residual.get("gate"),
+                              observe_base=policy.observes_base)
 
 
 __all__ = ["ResidualController", "base_for_policy", "check_gate", "residual_action",
-           "residual_controller", "residual_gate"]
+           "residual_controller", "residual_gate", "with_base_action"]

@@ -163,10 +163,10 @@ def policy_observation(policy: PolicyFile, task: str) -> str:
         return policy.observation_set
     observation = policy.resolved_observation_set(t.default_observation)
     names = t.check_observation(observation)
-    if tuple(names) != tuple(policy.observation_names):
+    if tuple(names) != tuple(policy.env_observation_names):
         raise ValueError(
             f"policy.json: observation set {observation!r} of task {task!r} is {list(names)}, "
-            f"but the file's observation names are {list(policy.observation_names)}"
+            f"but the file's observation names are {list(policy.env_observation_names)}"
         )
     return observation
 
@@ -248,8 +248,9 @@ def check_policy_fits_env(policy: PolicyFile, env: Any, source: str) -> None:
     obs_dim = int(np.prod(env.observation_space.shape))
     act_dim = int(np.prod(env.action_space.shape))
     where = f"{source}: policy.json"
-    if (policy.obs_dim, policy.act_dim) != (obs_dim, act_dim):
-        raise ValueError(f"{where} describes {policy.obs_dim} observations -> {policy.act_dim} "
+    env_obs_dim = len(policy.env_observation_names)  # a residual's base-action inputs are its own
+    if (env_obs_dim, policy.act_dim) != (obs_dim, act_dim):
+        raise ValueError(f"{where} describes {env_obs_dim} observations -> {policy.act_dim} "
                          f"actions, the env {env.spec.id if env.spec else ''} has {obs_dim} -> {act_dim}")
     u = env.unwrapped
     vehicle = getattr(u, "vehicle", None)

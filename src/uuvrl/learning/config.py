@@ -221,6 +221,11 @@ class AlgoConfig:
         "pid", "residual-td3: the controller the actor corrects: pid (the paper's), pid-tuned, lqr or "
         "mpc, with options as NAME:KEY=VALUE,... (docs/baselines.md)"
     )
+    residual_observe_base: bool = _f(
+        False, "residual-td3: the actor (and critic) also read the base's action of the step, one "
+        "entry per thruster after the observation, so they see what the base's hidden state (the "
+        "PID's integral) makes it do (Silver et al. 2018; docs/learning.md)"
+    )
     def __post_init__(self) -> None:
         from uuvrl.learning import registry  # the learners' own checks (e.g. DDPG's switches)
 

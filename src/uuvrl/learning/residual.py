@@ -26,7 +26,10 @@ Design (how the PID and TD3 meet):
   hold, so it cannot be recomputed from s'); and the clip would cut the actor's gradient wherever
   the PID saturates (often, in task 1's transients). Storing ``u`` makes the target policy just
   ``pi'(s')``: the PID's part of the next action is the env's business, like the plant's. The
-  price is the same in both readings: the PID's integral is state the policy does not observe.
+  price is the same in both readings: the PID's integral is state the policy does not observe,
+  unless ``algo.residual_observe_base`` appends the base's action of each step to the
+  observation (residual policy learning, Silver et al. 2018): the actor and critic then read
+  what that state makes the base do, and so does the deployed controller.
   This is also the set-up measured with Stable-Baselines3 (a PID-in-the-loop wrapper) before
   this module.
 - **Noise acts on the residual**: exploration noise (``algo.exploration_noise``) and target
@@ -53,24 +56,29 @@ import torch
 
 from uuvrl.controllers.base import Controller, batch_info
 from uuvrl.controllers.pid import PIDController
-from uuvrl.controllers.residual import check_gate, residual_action, residual_gate
+from uuvrl.controllers.residual import check_gate, residual_action, residual_gate, with_base_action
 from uuvrl.learning import registry
 from uuvrl.learning.config import AlgoConfig, Config, SpeedConfig
 from uuvrl.learning.networks import Actor
 from uuvrl.learning.seeds import SeedBatchAgent, seed_batch_factory
 from uuvrl.learning.td3 import TD3Agent, warmup_steps
-from uuvrl.policy_file import RESIDUAL_GATED_MAPPING, RESIDUAL_MAPPING
+from uuvrl.policy_file import BASE_INPUT_PREFIX, RESIDUAL_GATED_MAPPING, RESIDUAL_MAPPING
 
 
 class ResidualPIDEnv(gymnasium.Wrapper):  # type: ignore[type-arg]
     """The training env with its base controller in the loop (``pid``: the paper's PID unless
     another controller is given): ``step(u)`` sends ``clip(base(obs, info) + scale * u, -1, 1)``
-    to the wrapped env (observations, rewards and infos unchanged), ``u`` times the gate of the
-    observation where ``gate`` holds its scales (:func:`uuvrl.controllers.residual.residual_gate`).
-    :attr:`last_base` and :attr:`last_action` are the base's and the sent action of the last step."""
+    to the wrapped env (rewards and infos unchanged), ``u`` times the gate of the observation
+    where ``gate`` holds its scales (:func:`uuvrl.controllers.residual.residual_gate`).
+    :attr:`last_base` and :attr:`last_action` are the base's and the sent action of the last step.
+
+    Observations are the wrapped env's, or with ``observe_base`` the env's followed by the base's
+    action for that observation (:func:`~uuvrl.controllers.residual.with_base_action`): the base
+    is then asked when the observation arrives (once per observation, as without, plus once for
+    an episode's last one) and that action is the one the next ``step`` sends."""
 
     def __init__(self, env: gymnasium.Env, scale: float, pid: Controller | None = None,  # type: ignore[type-arg]
-                 gate: Sequence[float] | None = None) -> None:
+                 gate: Sequence[float] | None = None, observe_base: bool = False) -> None:
         super().__init__(env)
         if not (math.isfinite(scale) and scale > 0):
             raise ValueError(f"residual scale must be a finite number > 0, got {scale!r}")
@@ -78,28 +86,56 @@ class ResidualPIDEnv(gymnasium.Wrapper):  # type: ignore[type-arg]
         obs_dim = int(np.prod(env.observation_space.shape or (0,)))
         self.gate = None if gate is None else check_gate(gate, obs_dim, "algo.residual_gate")
         self.pid = pid if pid is not None else PIDController.expert_for_env(env)
+        self.observe_base = bool(observe_base)
+        if self.observe_base:
+            space = env.observation_space
+            assert isinstance(space, gymnasium.spaces.Box)
+            n_act = int(np.prod(env.action_space.shape or (0,)))
+            self.observation_space = gymnasium.spaces.Box(
+                np.concatenate([space.low, -np.ones(n_act, np.float32)]),
+                np.concatenate([space.high, np.ones(n_act, np.float32)]), dtype=np.float32)
         self._obs: Any = None
         self._info: Any = None
+        self._base: np.ndarray | None = None
         self.last_base: np.ndarray | None = None
         self.last_action: np.ndarray | None = None
+
+    @property
+    def actor_observation_names(self) -> list[str]:
+        """The names of what the actor reads: the env's observation entries, then (with
+        ``observe_base``) one base-action entry per thruster (``policy.json``'s names)."""
+        u: Any = self.env.unwrapped
+        names = list(u.engine.observation_names)
+        if self.observe_base:
+            names += [BASE_INPUT_PREFIX + u.vehicle.thruster_names[i] for i in u.actuated_thrusters]
+        return names
+
+    def _seen(self, obs: Any, info: Any) -> Any:
+        """What the learner observes for ``obs``; asks the base ahead with ``observe_base``."""
+        if not self.observe_base:
+            self._base = None
+            return obs
+        self._base = self.pid.act(np.asarray(obs)[None], batch_info(info))[0]
+        return with_base_action(obs, self._base)
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[Any, dict[str, Any]]:
         obs, info = self.env.reset(seed=seed, options=options)
         self.pid.reset(1)
         self._obs, self._info = obs, info
-        return obs, info
+        return self._seen(obs, info), info
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         if self._info is None:
             raise RuntimeError("ResidualPIDEnv.step before reset")
-        base = self.pid.act(np.asarray(self._obs)[None], batch_info(self._info))[0]
+        base = self._base if self._base is not None else \
+            self.pid.act(np.asarray(self._obs)[None], batch_info(self._info))[0]
         g = None if self.gate is None else residual_gate(self._obs, self.gate)
         total = residual_action(base, action, self.scale, g)
         obs, reward, terminated, truncated, info = self.env.step(total)
         self.last_base, self.last_action = base, total
         self._obs, self._info = obs, info
-        return obs, reward, terminated, truncated, info
+        return self._seen(obs, info), reward, terminated, truncated, info
 
 
 def zero_last_layer(actor: Actor) -> None:
@@ -152,7 +188,7 @@ def base_controller(env: gymnasium.Env, spec: str) -> Controller:  # type: ignor
 def wrap_env(env: gymnasium.Env, cfg: Config) -> ResidualPIDEnv:  # type: ignore[type-arg]
     """The env ``residual-td3`` acts in: ``env`` with its base controller in the loop."""
     return ResidualPIDEnv(env, cfg.algo.residual_scale, base_controller(env, cfg.algo.residual_base),
-                          cfg.algo.residual_gate)
+                          cfg.algo.residual_gate, cfg.algo.residual_observe_base)
 
 
 def policy_fields(env: gymnasium.Env, cfg: Config) -> dict[str, Any]:  # type: ignore[type-arg]
@@ -162,6 +198,8 @@ def policy_fields(env: gymnasium.Env, cfg: Config) -> dict[str, Any]:  # type: i
     if spec == "pid":
         pid = env.pid if isinstance(env, ResidualPIDEnv) else PIDController.expert_for_env(env)
         entry["pid_reading"] = pid.config.reading  # type: ignore[attr-defined]
+    if cfg.algo.residual_observe_base:
+        entry["observe_base"] = True
     if cfg.algo.residual_gate is not None:
         entry["gate"] = [float(v) for v in cfg.algo.residual_gate]
         return {"residual": {**entry, "mapping": RESIDUAL_GATED_MAPPING}}

@@ -113,7 +113,7 @@ def export_run(actor: torch.nn.Module, env: gymnasium.Env, cfg: Config, run_dir:
     engine = u.engine
     fields = registry.get(cfg.algo.name).policy_fields
     meta = policy_metadata(
-        observation_names=engine.observation_names,
+        observation_names=getattr(env, "actor_observation_names", engine.observation_names),
         thruster_names=[u.vehicle.thruster_names[i] for i in actuated],
         thrust_limit_n=thrust_limit_n, dt=u.dt, task=u.task.name,
         env_id=cfg.env.env_id, env_options=cfg.env.make_kwargs(),
