@@ -186,3 +186,27 @@ def test_paper_il_td3_first_rl_episodes_stay_at_the_pid_level(tmp_path: Path) ->
                        "train.tensorboard=false", "speed.compile=false"])
     Trainer(cfg, tmp_path / "run").run()
     assert handover(tmp_path / "run", first=5)["ratio"] <= 1.1
+
+
+def test_handover_can_start_after_the_actor_burn_in(tmp_path: Path) -> None:
+    """``skip="burn-in"``: the window starts at the first RL episode that does not end inside
+    ``warmup_steps + actor_burn_in_steps`` (earlier ones were driven by the untrained actor)."""
+    from uuvrl.learning.run_folder import read_progress
+    from uuvrl.learning.validation import burn_in_episodes, handover
+
+    run = tmp_path / "run"
+    cfg = config_from_dict({**_as_dict(_cfg(episodes=6, validate_every=0)),
+                            "env": {"task": "task1", "max_steps": 100}})
+    cfg = dataclasses.replace(cfg, algo=dataclasses.replace(cfg.algo, warmup_steps=100,
+                                                            actor_burn_in_steps=250))
+    Trainer(cfg, run).run()
+    progress = read_progress(run / "progress.csv")
+    # episode 1 is the warm-up; RL episodes 2 and 3 end at steps 200 and 300 <= 350; 4 ends at 400
+    assert [str(p) for p in progress["phase"]][:2] == ["warmup", "rl"]
+    assert burn_in_episodes(cfg, progress) == 2
+    h = handover(run, first=2, skip="burn-in")
+    rewards = [float(r) for r in progress["mean_step_reward"]]
+    assert h["skipped"] == 2 and h["learner_step_reward"] == pytest.approx(np.mean(rewards[3:5]))
+    assert handover(run, first=2)["skipped"] == 0
+    with pytest.raises(ValueError, match="'burn-in'"):
+        handover(run, skip="burnin")  # type: ignore[arg-type]

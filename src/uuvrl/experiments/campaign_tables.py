@@ -445,9 +445,10 @@ HANDOVER_TOLERANCE = 0.10
 
 
 def run_handover(data: CampaignData, res: Mapping[str, Any]) -> dict[str, float] | None:
-    """The run's first 20 RL episodes beside the paper PID on the same starts
-    (:func:`uuvrl.learning.validation.handover`), read from ``handover.json`` or computed and
-    written there; None where the run has no RL episode."""
+    """The run's first 20 RL episodes whose actor acts (after any imitation, warm-up or actor
+    burn-in) beside the paper PID on the same starts (:func:`uuvrl.learning.validation.handover`
+    with ``skip="burn-in"``), read from ``handover.json`` or computed and written there; None
+    where the run has no RL episode."""
     from uuvrl.io import read_json, write_json
     from uuvrl.learning.validation import handover
 
@@ -456,7 +457,7 @@ def run_handover(data: CampaignData, res: Mapping[str, Any]) -> dict[str, float]
     if path.exists():
         return dict(read_json(path))
     try:
-        h = handover(run)
+        h = handover(run, skip="burn-in")
     except ValueError:  # no RL episode (an imitation-only run)
         return None
     write_json(path, h)

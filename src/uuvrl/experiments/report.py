@@ -498,8 +498,9 @@ def render_campaign_report(out_dir: str | Path) -> Path:
         m_lines, m_raw = milestones_table(data, task)
         lines += ["### Learning milestones", "",
                   "Does learning start from the PID's level, and when does it pass it? First: the "
-                  "mean reward per step of each seed's first 20 RL episodes (after any imitation "
-                  "or warm-up phase) divided by the paper PID's on the very same episodes (rewards "
+                  "mean reward per step of each seed's first 20 RL episodes whose actor acts "
+                  "(after any imitation, warm-up or actor burn-in phase, in which the PID or an "
+                  "untrained actor drives) divided by the paper PID's on the very same episodes (rewards "
                   "are negative: 1.1 is 10 % worse, below 1 better). Then the RL episodes until the "
                   "validation score (train.validate_every, docs/learning.md) first beats the PID's.",
                   "", *m_lines, ""]

@@ -35,8 +35,9 @@ from __future__ import annotations
 import csv
 import dataclasses
 import math
+from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import torch
@@ -248,27 +249,42 @@ def episodes_to_beat_pid(run_dir: str | Path, expert_phases: frozenset[str] = fr
     return None
 
 
+def burn_in_episodes(cfg: Config, progress: Mapping[str, Any],
+                     expert_phases: frozenset[str] = frozenset({"imitation", "warmup"})) -> int:
+    """The RL episodes of a run (its ``progress.csv`` columns) that end within the actor burn-in
+    (``algo.warmup_steps + algo.actor_burn_in_steps`` env steps): their actor is still the
+    untrained one (for a residual learner, the PID plus exploration noise). 0 without burn-in."""
+    limit = cfg.algo.warmup_steps + cfg.algo.actor_burn_in_steps
+    if cfg.algo.actor_burn_in_steps <= 0:
+        return 0
+    return sum(1 for ph, steps in zip(progress["phase"], progress["env_steps"])
+               if str(ph) not in expert_phases and int(steps) <= limit)
+
+
 def handover(run_dir: str | Path, first: int = 20,
-             expert_phases: frozenset[str] = frozenset({"imitation", "warmup"}), skip: int = 0,
-             ) -> dict[str, float]:
+             expert_phases: frozenset[str] = frozenset({"imitation", "warmup"}),
+             skip: int | Literal["burn-in"] = 0) -> dict[str, float]:
     """Does learning start from the PID's level? The mean reward per step of a run's first
     ``first`` RL episodes (progress.csv) beside the paper PID's on the very same episodes (the
     run's reset seeds, so the same starts, targets and drawn worlds), and their ratio
     ``learner / pid`` (rewards are negative: 1.1 is 10 % worse than the PID). ``skip``: start
-    after that many RL episodes (e.g. those of an actor burn-in, ``algo.actor_burn_in_steps``,
-    whose actor is still the untrained one)."""
+    after that many RL episodes, or with ``"burn-in"`` after those of the actor burn-in
+    (:func:`burn_in_episodes`), so the window holds the first episodes whose actor acts; the
+    result's ``skipped`` says how many."""
     from uuvrl.controllers.base import batch_info
     from uuvrl.learning.episodes import episode_seed, make_env, make_expert
     from uuvrl.learning.run_folder import PROGRESS_FILE, read_progress, read_run_config
 
-    if first < 1 or skip < 0:
-        raise ValueError(f"handover: first must be >= 1 and skip >= 0, got first={first}, skip={skip}")
+    if first < 1 or (skip != "burn-in" and (isinstance(skip, str) or skip < 0)):
+        raise ValueError(f"handover: first must be >= 1 and skip >= 0 or 'burn-in', got first={first}, "
+                         f"skip={skip!r}")
     run_dir = Path(run_dir)
     cfg = read_run_config(run_dir)
     progress = read_progress(run_dir / PROGRESS_FILE)
+    n_skip = burn_in_episodes(cfg, progress, expert_phases) if skip == "burn-in" else int(skip)
     rl = [(int(e), float(r)) for e, ph, r in zip(progress["episode"], progress["phase"],
                                                 progress["mean_step_reward"])
-          if str(ph) not in expert_phases][skip:skip + first]
+          if str(ph) not in expert_phases][n_skip:n_skip + first]
     if not rl:
         raise ValueError(f"{run_dir}: no RL episodes in {PROGRESS_FILE}")
     env = make_env(cfg)
@@ -283,11 +299,11 @@ def handover(run_dir: str | Path, first: int = 20,
             total, steps, done = total + float(r), steps + 1, term or trunc
         pid_means.append(total / steps)
     learner, pid_level = float(np.mean([r for _, r in rl])), float(np.mean(pid_means))
-    return {"episodes": len(rl), "learner_step_reward": learner, "pid_step_reward": pid_level,
-            "ratio": learner / pid_level if pid_level else math.nan}
+    return {"episodes": len(rl), "skipped": n_skip, "learner_step_reward": learner,
+            "pid_step_reward": pid_level, "ratio": learner / pid_level if pid_level else math.nan}
 
 
 __all__ = ["BEST_DIR", "LAST_DIR", "VALIDATED_DIR", "VALIDATION_COLUMNS", "VALIDATION_DOMAIN",
-           "VALIDATION_FILE", "Validator", "best_actor_path", "episodes_to_beat_pid", "handover",
-           "read_validation",
+           "VALIDATION_FILE", "Validator", "best_actor_path", "burn_in_episodes", "episodes_to_beat_pid",
+           "handover", "read_validation",
            "validated_actor_path", "validation_env_options"]
