@@ -381,6 +381,47 @@ def test_lr_decayed_to_zero_stops_learning(fast_update: bool, seeds: int) -> Non
         assert still != moves, (decay, fast_update, seeds)
 
 
+def test_actor_lr_warmup_rises_linearly_from_zero() -> None:
+    from uuvrl.learning.td3 import actor_lr_ramp
+
+    algo, _ = algo_and_speed(actor_lr_warmup_updates=100)
+    assert [actor_lr_ramp(algo, n) for n in (0, 50, 100, 1000)] == pytest.approx([0.0, 0.5, 1.0, 1.0])
+    assert actor_lr_ramp(algo_and_speed()[0], 0) == 1.0  # off by default
+
+
+@pytest.mark.parametrize(("fast_update", "seeds"), [(False, 1), (True, 1), (True, 2)])
+def test_actor_lr_warmup_holds_the_actor_while_the_critics_learn(fast_update: bool, seeds: int) -> None:
+    """At the first counted updates the warm-up's actor rate is 0: the critics move, the actor
+    stays where it started (one-seed reference and fast paths, and a seed batch); later it moves."""
+    from uuvrl.learning.seeds import SeedBatchAgent
+
+    def parts(agent: object) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
+        if isinstance(agent, SeedBatchAgent):
+            return [t.clone() for t in agent.actor], [t.clone() for t in agent.qf]
+        assert isinstance(agent, TD3)
+        return ([p.detach().clone() for p in agent.actor.parameters()],
+                [p.detach().clone() for p in agent.qf.parameters()])
+
+    algo, speed = algo_and_speed(name="td3", actor_hidden=(8,), critic_hidden=(8,), batch_size=8,
+                                 fused_adam=False, fast_update=fast_update, matmul_dtype="float32",
+                                 actor_lr_warmup_updates=4)
+    agent = (TD3(2, 1, algo, seed=0, speed=speed) if seeds == 1
+             else SeedBatchAgent(2, 1, algo, list(range(seeds)), speed=speed))
+    buffers = [agent.replays[s] for s in range(seeds)] if isinstance(agent, SeedBatchAgent) \
+        else [ReplayBuffer(100, 2, 1)]
+    rng = np.random.default_rng(0)
+    for rb in buffers:
+        rb.add(rng.normal(size=(50, 2)), rng.uniform(-1, 1, (50, 1)), rng.normal(size=50),
+               rng.normal(size=(50, 2)), np.zeros(50))
+    actor0, qf0 = parts(agent)
+    agent.train(buffers[0], 2) if isinstance(agent, TD3) else agent.train(2)  # actor rate 0
+    actor1, qf1 = parts(agent)
+    assert all(torch.equal(a, b) for a, b in zip(actor0, actor1))
+    assert not all(torch.equal(a, b) for a, b in zip(qf0, qf1))
+    agent.train(buffers[0], 2) if isinstance(agent, TD3) else agent.train(2)  # rate 2/4 of actor_lr
+    assert not all(torch.equal(a, b) for a, b in zip(actor1, parts(agent)[0]))
+
+
 def test_docs_config_table_matches_the_config_classes() -> None:
     """docs/learning.md quotes keys_table(); a changed default or doc line must reach the docs."""
     from pathlib import Path

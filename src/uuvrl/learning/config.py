@@ -198,6 +198,11 @@ class AlgoConfig:
         0, 10**9)
     lr_final_fraction: float = _f(0.1, "TD3 family: the learning rates' share left after "
                                   "lr_decay_updates", 0, 1)
+    actor_lr_warmup_updates: int = _f(
+        0, "TD3 family: counted critic updates (after any warm-up and burn-in) over which actor_lr "
+        "rises linearly from 0 to its value (times any decay), so the actor's first Adam steps, "
+        "each about the learning rate per weight, do not take it far from where it starts while "
+        "the critic learns the new policy's values (0 = off)", 0, 10**9)
     bc_batch_size: int = _f(64, "BC mini-batch size K", 1, 100_000)
     bc_iterations: int = _f(10, "BC gradient steps per episode (paper's T = 10)", 0, 100_000)
     bc_lr: float = _f(1e-3, "BC Adam learning rate lambda", 0, 1, lo_open=True)

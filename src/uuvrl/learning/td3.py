@@ -63,17 +63,27 @@ def lr_scale(cfg: AlgoConfig, n_critic_updates: int) -> float:
     return 1.0 - (1.0 - cfg.lr_final_fraction) * done
 
 
+def actor_lr_ramp(cfg: AlgoConfig, n_critic_updates: int) -> float:
+    """The share of the (decayed) ``actor_lr`` an update uses after ``n_critic_updates`` counted
+    updates: rising linearly from 0 to 1 over ``actor_lr_warmup_updates``, 1 when that is 0."""
+    if cfg.actor_lr_warmup_updates == 0:
+        return 1.0
+    return min(1.0, n_critic_updates / cfg.actor_lr_warmup_updates)
+
+
 def fast_settings(cfg: AlgoConfig, speed: SpeedConfig, pattern: tuple[bool, ...], n_seeds: int,
                   actor_linear: bool, n_critics: int, lowp: bool, n_critic_updates: int = 0
                   ) -> dict[str, Any]:
     """Keyword arguments of :func:`uuvrl.learning.fast.td3_steps` from ``algo`` and ``speed``
     (one seed's :class:`TD3` and ``seeds.SeedBatchAgent`` alike), the learning rates at
-    ``n_critic_updates`` (:func:`lr_scale`; one rate for the call's updates)."""
+    ``n_critic_updates`` (:func:`lr_scale`, :func:`actor_lr_ramp`; one rate for the call's
+    updates)."""
     scale = lr_scale(cfg, n_critic_updates)
+    ramp = actor_lr_ramp(cfg, n_critic_updates)
     return dict(
         pattern=pattern, n_seeds=n_seeds, actor_linear=actor_linear, n_critics=n_critics,
         gamma=cfg.gamma, policy_noise=cfg.policy_noise, noise_clip=cfg.noise_clip, tau=cfg.tau,
-        actor_lr=cfg.actor_lr * scale, critic_lr=cfg.critic_lr * scale, lowp=lowp,
+        actor_lr=cfg.actor_lr * scale * ramp, critic_lr=cfg.critic_lr * scale, lowp=lowp,
         fused_adam=speed.fused_adam,
         compile_grads=bool(speed.compile), cpp_wrapper=speed.compile_cpp_wrapper,
         whole_graph=bool(speed.compile if speed.compile_whole_update is None
@@ -209,10 +219,11 @@ class TD3:
         if self.speed.fast_update:
             self.train_fast(replay, n_updates, critic_only, next_obs)
             return
-        if self.cfg.lr_decay_updates:  # one rate for the call's updates, as the fast path
+        if self.cfg.lr_decay_updates or self.cfg.actor_lr_warmup_updates:  # one rate a call, as fast
             scale = lr_scale(self.cfg, self.n_critic_updates)
+            ramp = actor_lr_ramp(self.cfg, self.n_critic_updates)
             for opt, lr in ((self.qf_optimizer, self.cfg.critic_lr),
-                            (self.actor_optimizer, self.cfg.actor_lr)):
+                            (self.actor_optimizer, self.cfg.actor_lr * ramp)):
                 for group in opt.param_groups:
                     group["lr"] = lr * scale
         for _ in range(n_updates):
