@@ -183,7 +183,8 @@ def test_a_seed_batch_resumed_from_its_checkpoint_equals_a_straight_one(tmp_path
     whole episode, so 20 steps give scores.)"""
     def config(*extra: str) -> Config:
         return apply_overrides(load_config(ROOT / "configs" / preset), [
-            *SMALL, "train.episodes=5", "train.validate_every=2", "train.validation_episodes=2", *extra])
+            *SMALL, "train.episodes=5", "train.validate_every=2", "train.validation_episodes=2",
+            "algo.actor_burn_in_steps=0", *extra])  # a preset burn-in would hold the actor all 100 steps
 
     cfg = config("train.n_seeds=2", lanes)
     straight, broken = tmp_path / "straight", tmp_path / "broken"
