@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pytest
@@ -348,6 +350,27 @@ def test_lr_decay_is_linear_to_its_final_fraction() -> None:
     assert lr_scale(algo_and_speed()[0], 10**6) == 1.0  # off by default
 
 
+def _small_td3_with_data(fast_update: bool, seeds: int, **algo: Any) -> tuple[Any, Callable[[int], None]]:
+    """A tiny TD3 (one seed) or seed batch with 50 random transitions per seed, and a function
+    making ``n`` updates on them (the learning-rate schedule tests' set-up)."""
+    from uuvrl.learning.seeds import SeedBatchAgent
+
+    cfg, speed = algo_and_speed(name="td3", actor_hidden=(8,), critic_hidden=(8,), batch_size=8,
+                                fused_adam=False, fast_update=fast_update, matmul_dtype="float32", **algo)
+    agent = (TD3(2, 1, cfg, seed=0, speed=speed) if seeds == 1
+             else SeedBatchAgent(2, 1, cfg, list(range(seeds)), speed=speed))
+    buffers = [agent.replays[s] for s in range(seeds)] if isinstance(agent, SeedBatchAgent) \
+        else [ReplayBuffer(100, 2, 1)]
+    rng = np.random.default_rng(0)
+    for rb in buffers:
+        rb.add(rng.normal(size=(50, 2)), rng.uniform(-1, 1, (50, 1)), rng.normal(size=50),
+               rng.normal(size=(50, 2)), np.zeros(50))
+
+    def train(n: int) -> None:
+        agent.train(buffers[0], n) if isinstance(agent, TD3) else agent.train(n)
+    return agent, train
+
+
 @pytest.mark.parametrize(("fast_update", "seeds"), [(False, 1), (True, 1), (True, 2)])
 def test_lr_decayed_to_zero_stops_learning(fast_update: bool, seeds: int) -> None:
     """lr_decay_updates=1, final fraction 0: the first counted update moves the networks, every
@@ -361,22 +384,13 @@ def test_lr_decayed_to_zero_stops_learning(fast_update: bool, seeds: int) -> Non
         return [p.detach().clone() for p in (*agent.actor.parameters(), *agent.qf.parameters())]
 
     for decay, moves in ((1, False), (0, True)):
-        algo, speed = algo_and_speed(name="td3", actor_hidden=(8,), critic_hidden=(8,), batch_size=8,
-                                     fused_adam=False, fast_update=fast_update, matmul_dtype="float32",
-                                     lr_decay_updates=decay, lr_final_fraction=0.0)
-        agent = (TD3(2, 1, algo, seed=0, speed=speed) if seeds == 1
-                 else SeedBatchAgent(2, 1, algo, list(range(seeds)), speed=speed))
-        buffers = [agent.replays[s] for s in range(seeds)] if isinstance(agent, SeedBatchAgent) \
-            else [ReplayBuffer(100, 2, 1)]
-        rng = np.random.default_rng(0)
-        for rb in buffers:
-            rb.add(rng.normal(size=(50, 2)), rng.uniform(-1, 1, (50, 1)), rng.normal(size=50),
-                   rng.normal(size=(50, 2)), np.zeros(50))
+        agent, train = _small_td3_with_data(fast_update, seeds, lr_decay_updates=decay,
+                                            lr_final_fraction=0.0)
         before = nets(agent)
-        agent.train(buffers[0], 2) if isinstance(agent, TD3) else agent.train(2)  # lr, then 0
+        train(2)  # lr, then 0
         after_first = nets(agent)
         assert not all(torch.equal(a, b) for a, b in zip(before, after_first))
-        agent.train(buffers[0], 4) if isinstance(agent, TD3) else agent.train(4)
+        train(4)
         still = all(torch.equal(a, b) for a, b in zip(after_first, nets(agent)))
         assert still != moves, (decay, fast_update, seeds)
 
@@ -402,23 +416,13 @@ def test_actor_lr_warmup_holds_the_actor_while_the_critics_learn(fast_update: bo
         return ([p.detach().clone() for p in agent.actor.parameters()],
                 [p.detach().clone() for p in agent.qf.parameters()])
 
-    algo, speed = algo_and_speed(name="td3", actor_hidden=(8,), critic_hidden=(8,), batch_size=8,
-                                 fused_adam=False, fast_update=fast_update, matmul_dtype="float32",
-                                 actor_lr_warmup_updates=4)
-    agent = (TD3(2, 1, algo, seed=0, speed=speed) if seeds == 1
-             else SeedBatchAgent(2, 1, algo, list(range(seeds)), speed=speed))
-    buffers = [agent.replays[s] for s in range(seeds)] if isinstance(agent, SeedBatchAgent) \
-        else [ReplayBuffer(100, 2, 1)]
-    rng = np.random.default_rng(0)
-    for rb in buffers:
-        rb.add(rng.normal(size=(50, 2)), rng.uniform(-1, 1, (50, 1)), rng.normal(size=50),
-               rng.normal(size=(50, 2)), np.zeros(50))
+    agent, train = _small_td3_with_data(fast_update, seeds, actor_lr_warmup_updates=4)
     actor0, qf0 = parts(agent)
-    agent.train(buffers[0], 2) if isinstance(agent, TD3) else agent.train(2)  # actor rate 0
+    train(2)  # actor rate 0
     actor1, qf1 = parts(agent)
     assert all(torch.equal(a, b) for a, b in zip(actor0, actor1))
     assert not all(torch.equal(a, b) for a, b in zip(qf0, qf1))
-    agent.train(buffers[0], 2) if isinstance(agent, TD3) else agent.train(2)  # rate 2/4 of actor_lr
+    train(2)  # rate 2/4 of actor_lr
     assert not all(torch.equal(a, b) for a, b in zip(actor1, parts(agent)[0]))
 
 
