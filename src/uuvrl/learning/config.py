@@ -229,7 +229,7 @@ class AlgoConfig:
     residual_observe_base: bool = _f(
         False, "residual-td3: the actor (and critic) also read the base's action of the step, one "
         "entry per thruster after the observation, so they see what the base's hidden state (the "
-        "PID's integral) makes it do (Silver et al. 2018; docs/learning.md)"
+        "PID's integral) makes it do (docs/learning.md)"
     )
     def __post_init__(self) -> None:
         from uuvrl.learning import registry  # the learners' own checks (e.g. DDPG's switches)

@@ -28,7 +28,7 @@ Design (how the PID and TD3 meet):
   ``pi'(s')``: the PID's part of the next action is the env's business, like the plant's. The
   price is the same in both readings: the PID's integral is state the policy does not observe,
   unless ``algo.residual_observe_base`` appends the base's action of each step to the
-  observation (residual policy learning, Silver et al. 2018): the actor and critic then read
+  observation: the actor and critic then read
   what that state makes the base do, and so does the deployed controller.
   This is also the set-up measured with Stable-Baselines3 (a PID-in-the-loop wrapper) before
   this module.
