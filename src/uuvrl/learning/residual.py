@@ -113,7 +113,6 @@ class ResidualPIDEnv(gymnasium.Wrapper):  # type: ignore[type-arg]
     def _seen(self, obs: Any, info: Any) -> Any:
         """What the learner observes for ``obs``; asks the base ahead with ``observe_base``."""
         if not self.observe_base:
-            self._base = None
             return obs
         self._base = self.pid.act(np.asarray(obs)[None], batch_info(info))[0]
         return with_base_action(obs, self._base)
@@ -128,7 +127,7 @@ class ResidualPIDEnv(gymnasium.Wrapper):  # type: ignore[type-arg]
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         if self._info is None:
             raise RuntimeError("ResidualPIDEnv.step before reset")
-        base = self._base if self._base is not None else \
+        base = self._base if self.observe_base else \
             self.pid.act(np.asarray(self._obs)[None], batch_info(self._info))[0]
         g = None if self.gate is None else residual_gate(self._obs, self.gate)
         total = residual_action(base, action, self.scale, g)

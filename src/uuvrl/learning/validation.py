@@ -254,9 +254,9 @@ def burn_in_episodes(cfg: Config, progress: Mapping[str, Any],
     """The RL episodes of a run (its ``progress.csv`` columns) that end within the actor burn-in
     (``algo.warmup_steps + algo.actor_burn_in_steps`` env steps): their actor is still the
     untrained one (for a residual learner, the PID plus exploration noise). 0 without burn-in."""
-    limit = cfg.algo.warmup_steps + cfg.algo.actor_burn_in_steps
     if cfg.algo.actor_burn_in_steps <= 0:
         return 0
+    limit = cfg.algo.warmup_steps + cfg.algo.actor_burn_in_steps
     return sum(1 for ph, steps in zip(progress["phase"], progress["env_steps"])
                if str(ph) not in expert_phases and int(steps) <= limit)
 
